@@ -1,0 +1,81 @@
+#include "endoscan/core/host.hpp"
+
+#include "endoscan/core/logging.hpp"
+
+#include <csignal>
+#include <ctime>
+#include <stdexcept>
+
+namespace endoscan::core {
+
+ComponentHost::ComponentHost(const ComponentRegistry& registry, std::unique_ptr<Context> context)
+    : registry_(registry), context_(std::move(context)) {}
+
+ComponentHost::~ComponentHost() { stop_all(); }
+
+Status ComponentHost::add(const ComponentSpec& spec) {
+  const ComponentInfo* info = registry_.find(spec.component);
+  if (info == nullptr) {
+    return Status::error("unknown component '" + spec.component +
+                         "' (see `endoscan components`)");
+  }
+  const std::string node_name = spec.node_name.empty() ? spec.component : spec.node_name;
+  try {
+    Params params = ParameterFiles::load(spec.param_files).for_node(node_name);
+    for (const auto& [key, value] : spec.overrides) params.set(key, value, spec.overrides_source);
+    Instance instance;
+    instance.node = std::make_unique<Node>(*context_, node_name, std::move(params),
+                                           spec.remappings);
+    instance.component = info->factory(*instance.node, instance.node->params());
+    instance.node->params().check_all_declared();
+    instances_.push_back(std::move(instance));
+  } catch (const ParameterError& error) {
+    return Status::error(error.what());
+  } catch (const std::exception& error) {
+    return Status::error(node_name + ": " + error.what());
+  }
+  return Status::ok();
+}
+
+void ComponentHost::start_all() {
+  for (auto& instance : instances_) instance.node->start();
+}
+
+void ComponentHost::stop_all() {
+  for (auto& instance : instances_) instance.node->stop();
+  while (!instances_.empty()) {
+    instances_.back().component.reset();
+    instances_.pop_back();
+  }
+}
+
+const Params* ComponentHost::last_params() const {
+  return instances_.empty() ? nullptr : &instances_.back().node->params();
+}
+
+void block_shutdown_signals() {
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+}
+
+int wait_for_shutdown_signal(double timeout_s) {
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  if (timeout_s <= 0.0) {
+    int signal_number = 0;
+    sigwait(&signals, &signal_number);
+    return signal_number;
+  }
+  timespec timeout{};
+  timeout.tv_sec = static_cast<time_t>(timeout_s);
+  timeout.tv_nsec = static_cast<long>((timeout_s - static_cast<double>(timeout.tv_sec)) * 1e9);
+  const int taken = sigtimedwait(&signals, nullptr, &timeout);
+  return taken > 0 ? taken : 0;
+}
+
+}  // namespace endoscan::core

@@ -1,0 +1,70 @@
+/*
+ * Expected values shared by the Fast DDS interop GoogleTest (C++) and
+ * cyclone_peer (C). Both sides build their samples from these constants and
+ * compare received samples field by field against them, so a wire-level
+ * incompatibility (type name, layout, encapsulation, QoS) shows up as a
+ * missing or mismatching sample.
+ *
+ * Doubles are compared exactly: CDR carries IEEE-754 bits unchanged and both
+ * sides start from the same literals.
+ */
+#ifndef ENDOSCAN_TESTS_INTEROP_INTEROP_SAMPLES_H
+#define ENDOSCAN_TESTS_INTEROP_INTEROP_SAMPLES_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* DDS topic names: ROS 2 topic /interop/... is DDS topic rt/interop/... */
+#define INTEROP_TOPIC_FROM_FASTDDS_POSE  "rt/interop/from_fastdds/pose"
+#define INTEROP_TOPIC_FROM_FASTDDS_IMAGE "rt/interop/from_fastdds/image"
+#define INTEROP_TOPIC_FROM_CYCLONE_POSE  "rt/interop/from_cyclone/pose"
+#define INTEROP_TOPIC_FROM_CYCLONE_IMAGE "rt/interop/from_cyclone/image"
+
+/* DDS type names as ROS 2 (rmw_fastrtps / rmw_cyclonedds) register them. */
+#define INTEROP_TYPE_POSE_STAMPED "geometry_msgs::msg::dds_::PoseStamped_"
+#define INTEROP_TYPE_IMAGE        "sensor_msgs::msg::dds_::Image_"
+
+/* header.frame_id tells which implementation sent the sample. */
+#define INTEROP_FRAME_ID_FASTDDS "fastdds"
+#define INTEROP_FRAME_ID_CYCLONE "cyclone"
+
+/* header.stamp, same for pose and image. */
+#define INTEROP_STAMP_SEC     ((int32_t)1234567)
+#define INTEROP_STAMP_NANOSEC ((uint32_t)890123456u)
+
+/* PoseStamped.pose */
+#define INTEROP_POSITION_X 0.1
+#define INTEROP_POSITION_Y (-0.2)
+#define INTEROP_POSITION_Z 0.0753
+/* Unit quaternion (1,2,3,4)/sqrt(30): every component distinct and non-zero,
+ * so a swapped or dropped field cannot go unnoticed. */
+#define INTEROP_ORIENTATION_X 0.18257418583505536
+#define INTEROP_ORIENTATION_Y 0.3651483716701107
+#define INTEROP_ORIENTATION_Z 0.5477225575051661
+#define INTEROP_ORIENTATION_W 0.7302967433402214
+
+/* Image: 300x300 mono8 = 90000 bytes, larger than one UDP datagram (64 KB),
+ * so it also exercises DATA_FRAG reassembly between the implementations. */
+#define INTEROP_IMAGE_HEIGHT       ((uint32_t)300u)
+#define INTEROP_IMAGE_WIDTH        ((uint32_t)300u)
+#define INTEROP_IMAGE_ENCODING     "mono8"
+#define INTEROP_IMAGE_IS_BIGENDIAN ((uint8_t)0u)
+#define INTEROP_IMAGE_STEP         ((uint32_t)300u)
+#define INTEROP_IMAGE_SIZE         ((size_t)INTEROP_IMAGE_STEP * INTEROP_IMAGE_HEIGHT)
+
+/* Pixel i of the image. The row term (i/300) breaks the period-256 pattern
+ * of i*7, so a shifted or reordered row changes the content. */
+static inline uint8_t interop_image_pixel(size_t i)
+{
+  return (uint8_t)((i * 7u + i / 300u) & 0xFFu);
+}
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* ENDOSCAN_TESTS_INTEROP_INTEROP_SAMPLES_H */

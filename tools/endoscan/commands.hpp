@@ -1,0 +1,20 @@
+#pragma once
+/// @file commands.hpp
+/// The `endoscan` command line: one function adds each command to the CLI11 app.
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <string>
+
+namespace endoscan::cli {
+
+/// A command's action, run after parsing; returns the process exit code.
+using Action = std::function<int()>;
+
+void add_run_command(CLI::App& app, Action* action);
+void add_launch_command(CLI::App& app, Action* action, const std::string& self_exe);
+void add_components_command(CLI::App& app, Action* action);
+void add_topic_command(CLI::App& app, Action* action);
+
+}  // namespace endoscan::cli
