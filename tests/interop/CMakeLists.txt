@@ -73,3 +73,12 @@ target_link_libraries(cyclone_peer PRIVATE CycloneDDS::ddsc)
 # interop_samples.h from ${CMAKE_CURRENT_SOURCE_DIR} and run the peer via
 # $<TARGET_FILE:cyclone_peer> (add_dependencies(<test> cyclone_peer)).
 # ===================================================================
+
+add_executable(interop_tests test_cyclone_interop.cpp)
+target_include_directories(interop_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(interop_tests PRIVATE endoscan_core endoscan_test_support
+  GTest::gtest_main endoscan_warnings)
+target_compile_definitions(interop_tests PRIVATE CYCLONE_PEER="$<TARGET_FILE:cyclone_peer>")
+add_dependencies(interop_tests cyclone_peer)
+include(GoogleTest)
+gtest_discover_tests(interop_tests PROPERTIES TIMEOUT 60 LABELS interop)

@@ -1,0 +1,5 @@
+processes:
+  - name: talker_process
+    components:
+      - component: talker
+        params: bad_rate.yaml

@@ -1,0 +1,3 @@
+add_library(endoscan_test_support STATIC child_process.cpp)
+target_include_directories(endoscan_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(endoscan_test_support PRIVATE endoscan_warnings)
