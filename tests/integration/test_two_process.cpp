@@ -23,6 +23,9 @@ struct TransportCase {
   TransportKind kind;
 };
 
+// Names the case in test output instead of dumping its bytes.
+void PrintTo(const TransportCase& transport, std::ostream* out) { *out << transport.name; }
+
 class TwoProcess : public ::testing::TestWithParam<TransportCase> {
  protected:
   void SetUp() override {

@@ -55,7 +55,8 @@ bool sleep_unless_signalled(double seconds) {
 // Finds a publisher of `topic`; fills its type and a QoS that matches every publisher.
 core::Status find_publisher(ToolSession& session, const std::string& topic, double wait_s,
                             std::string* type, core::QosProfile* qos) {
-  for (double waited_s = 0.0; waited_s < wait_s; waited_s += kPollS) {
+  const std::int64_t deadline_ns = core::steady_ns() + static_cast<std::int64_t>(wait_s * kNsPerSecond);
+  while (core::steady_ns() < deadline_ns) {
     std::vector<core::EndpointInfo> publishers;
     for (const auto& endpoint : session.graph().endpoints(topic)) {
       if (endpoint.is_publisher) publishers.push_back(endpoint);
@@ -188,8 +189,8 @@ int topic_hz(const TopicHzOptions& options) {
   const core::Status status =
       subscribe(session, "endoscan_topic_hz", options.topic, &type, options.wait_s, on_message);
   if (!status) return fail(status);
-  for (double elapsed_s = 0.0; options.duration_s <= 0.0 || elapsed_s < options.duration_s;
-       elapsed_s += 1.0) {
+  const int reports = options.duration_s > 0.0 ? static_cast<int>(std::ceil(options.duration_s)) : -1;
+  for (int report = 0; reports < 0 || report < reports; ++report) {
     if (!sleep_unless_signalled(1.0)) break;
     std::lock_guard<std::mutex> lock(mutex);
     window.print();

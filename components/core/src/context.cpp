@@ -181,7 +181,7 @@ Context::~Context() {
 }
 
 std::shared_ptr<WireType> Context::wire_type(
-    const std::string& dds_type, std::shared_ptr<dds::TopicDataType> typed) {
+    const std::string& dds_type, const std::shared_ptr<dds::TopicDataType>& typed) {
   std::lock_guard<std::mutex> lock(mutex_);
   auto& type = types_[dds_type];
   if (!type) {

@@ -165,7 +165,7 @@ std::string parse_line(std::string_view line, std::string_view package, MsgDefin
   const size_t type_end = line.find_first_of(" \t");
   if (type_end == std::string_view::npos) return "missing name after the type";
   MsgField field;
-  const std::string error = parse_type(line.substr(0, type_end), package, &field);
+  std::string error = parse_type(line.substr(0, type_end), package, &field);
   if (!error.empty()) return error;
   return parse_declaration(std::move(field), trim(line.substr(type_end)), def);
 }

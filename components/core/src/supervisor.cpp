@@ -32,6 +32,7 @@ struct Child {
   pthread_sigmask(SIG_SETMASK, &none, nullptr);
   std::vector<std::string> args = {self_exe, "launch", launch.path, "--process", process.name};
   std::vector<char*> argv;
+  argv.reserve(args.size() + 1);
   for (auto& arg : args) argv.push_back(arg.data());
   argv.push_back(nullptr);
   execv(self_exe.c_str(), argv.data());

@@ -19,10 +19,10 @@ WireType::WireType(const std::string& dds_type_name) {
   auto_fill_type_information(false);
 }
 
-void WireType::attach_typed(std::shared_ptr<eprosima::fastdds::dds::TopicDataType> typed) {
+void WireType::attach_typed(const std::shared_ptr<eprosima::fastdds::dds::TopicDataType>& typed) {
   if (typed_.load() != nullptr) return;
   m_typeSize = std::max(m_typeSize, typed->m_typeSize);
-  typed_owner_ = std::move(typed);
+  typed_owner_ = typed;
   typed_.store(typed_owner_.get());
 }
 

@@ -79,7 +79,7 @@ class Context {
 
   /// The registered WireType for `dds_type`; `typed` (may be null) is attached to it.
   std::shared_ptr<WireType> wire_type(const std::string& dds_type,
-                                      std::shared_ptr<eprosima::fastdds::dds::TopicDataType> typed);
+                                      const std::shared_ptr<eprosima::fastdds::dds::TopicDataType>& typed);
   /// The shared Topic, created on first use; error if the topic exists with another type.
   Status acquire_topic(const std::string& dds_topic, const std::string& dds_type,
                        eprosima::fastdds::dds::Topic** out);

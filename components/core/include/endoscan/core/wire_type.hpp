@@ -34,7 +34,7 @@ class WireType : public eprosima::fastdds::dds::TopicDataType {
   explicit WireType(const std::string& dds_type_name);
 
   /// Attaches the generated type; later calls with the same type are no-ops.
-  void attach_typed(std::shared_ptr<eprosima::fastdds::dds::TopicDataType> typed);
+  void attach_typed(const std::shared_ptr<eprosima::fastdds::dds::TopicDataType>& typed);
   bool has_typed() const { return typed_.load() != nullptr; }
 
   bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override;
