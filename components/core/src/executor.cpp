@@ -14,7 +14,11 @@ constexpr std::int64_t kIdleWaitNs = 100'000'000;
 
 Executor::Executor(std::string name, const Clock& clock) : name_(std::move(name)), clock_(clock) {}
 
-Executor::~Executor() { stop(); }
+Executor::~Executor() {
+  stop();
+  // Destroyed from one of its own jobs: no other thread is left to join it.
+  if (thread_.joinable()) thread_.detach();
+}
 
 void Executor::start() {
   std::lock_guard<std::mutex> lock(mutex_);
@@ -26,13 +30,16 @@ void Executor::start() {
 void Executor::stop() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (stopped_) return;
     stopped_ = true;
     jobs_.clear();
   }
   wake_.notify_all();
-  if (thread_.joinable() && !in_executor_thread()) thread_.join();
-  if (thread_.joinable()) thread_.detach();
+  // Called from one of its own jobs, the thread cannot join itself: it ends after that job.
+  // It stays joinable, so a later stop() from another thread (the host's stop_all, the
+  // destructor) still waits for the job to finish before the component is destroyed.
+  if (in_executor_thread()) return;
+  std::lock_guard<std::mutex> join_lock(join_mutex_);
+  if (thread_.joinable()) thread_.join();
 }
 
 void Executor::post(std::function<void()> job) {

@@ -106,15 +106,21 @@ LaunchProcess parse_process(const YAML::Node& node, const fs::path& base,
 }
 
 void check_unique_names(const LaunchFile& launch) {
-  std::set<std::string> processes;
-  std::set<std::string> nodes;
-  for (const auto& process : launch.processes) {
-    if (!processes.insert(process.name).second) {
-      throw LaunchError(launch.path + ": processes: duplicate process name '" + process.name + "'");
+  std::map<std::string, std::string> processes;  // name -> where first seen
+  std::map<std::string, std::string> nodes;
+  for (std::size_t p = 0; p < launch.processes.size(); ++p) {
+    const LaunchProcess& process = launch.processes[p];
+    const std::string where = "processes[" + std::to_string(p) + "]";
+    if (const auto [it, added] = processes.emplace(process.name, where); !added) {
+      throw LaunchError(launch.path + ": " + where + ".name: duplicate process name '" +
+                        process.name + "' (also " + it->second + ")");
     }
-    for (const auto& spec : process.components) {
-      if (!nodes.insert(spec.node_name).second) {
-        throw LaunchError(launch.path + ": duplicate node name '" + spec.node_name + "'");
+    for (std::size_t c = 0; c < process.components.size(); ++c) {
+      const ComponentSpec& spec = process.components[c];
+      const std::string at = where + ".components[" + std::to_string(c) + "]";
+      if (const auto [it, added] = nodes.emplace(spec.node_name, at); !added) {
+        throw LaunchError(launch.path + ": " + at + ".name: duplicate node name '" +
+                          spec.node_name + "' (also " + it->second + ")");
       }
     }
   }

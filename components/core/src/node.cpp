@@ -12,6 +12,11 @@ const std::vector<std::string> kReliabilityChoices = {"reliable", "best_effort"}
 const std::vector<std::string> kDurabilityChoices = {"volatile", "transient_local"};
 const std::vector<std::string> kHistoryChoices = {"keep_last", "keep_all"};
 
+// Names are taken from the root namespace: "chatter" is "/chatter".
+std::string absolute_name(const std::string& name) {
+  return name.empty() || name.front() == '/' ? name : "/" + name;
+}
+
 Clock::Source clock_source(const Params& params) {
   const bool use_sim_time =
       params.declare("use_sim_time", false, "Take the time from /clock (simulation, replay)");
@@ -44,9 +49,14 @@ void Node::start() { executor_.start(); }
 void Node::stop() { executor_.stop(); }
 
 std::string Node::resolve_topic(const std::string& topic) const {
-  std::string resolved = topic.empty() || topic.front() == '/' ? topic : "/" + topic;
-  const auto remapped = remappings_.find(resolved);
-  if (remapped != remappings_.end()) resolved = remapped->second;
+  std::string resolved = absolute_name(topic);
+  // Either side of a remapping may be written relative ("chatter: other" in a launch file).
+  for (const auto& [from, to] : remappings_) {
+    if (absolute_name(from) == resolved) {
+      resolved = absolute_name(to);
+      break;
+    }
+  }
   const std::string error = topic_name_error(resolved);
   if (!error.empty()) throw std::runtime_error(name_ + ": '" + resolved + "': " + error);
   return resolved;

@@ -292,8 +292,10 @@ ParameterFiles ParameterFiles::load(const std::vector<std::string>& paths) {
     if (!root.IsMap()) throw ParameterError(path + ": expected 'node_name: ros__parameters: ...'");
     for (const auto& node_entry : root) {
       const std::string node_key = node_entry.first.as<std::string>();
-      const YAML::Node params = node_entry.second[kRosParameters];
-      if (!node_entry.second.IsMap() || !params || !params.IsMap()) {
+      // Check the section is a map before indexing it: yaml-cpp throws on a scalar.
+      const YAML::Node params =
+          node_entry.second.IsMap() ? node_entry.second[kRosParameters] : YAML::Node();
+      if (!params || !params.IsMap()) {
         throw ParameterError(path + ": " + node_key + ": expected a 'ros__parameters' map");
       }
       Section section{node_key, path, {}};

@@ -48,7 +48,8 @@ class Executor {
   Executor& operator=(const Executor&) = delete;
 
   void start();
-  /// Stops the thread after the job in progress; safe to call twice.
+  /// Stops the thread after the job in progress and waits for it (from inside one of its own
+  /// jobs it cannot wait: the next stop() from another thread does); safe to call twice.
   void stop();
   void post(std::function<void()> job);
   std::shared_ptr<Timer> add_timer(std::int64_t period_ns, std::function<void()> callback);
@@ -68,6 +69,7 @@ class Executor {
   std::vector<std::weak_ptr<Timer>> timers_;
   bool running_ = false;
   bool stopped_ = false;
+  std::mutex join_mutex_;  ///< one joiner at a time when several threads call stop()
   std::thread thread_;
 };
 
