@@ -56,8 +56,10 @@ class TwoProcess : public ::testing::TestWithParam<TransportCase> {
 TEST_P(TwoProcess, TalkerComponentInAnotherProcessReachesUs) {
   std::mutex mutex;
   std::vector<std::string> heard;
+  // Depth 100: a loaded CI machine may stall this executor for a while; reliable delivery
+  // in order is what is tested, not a reader history overflowing.
   auto subscription = node_->create_subscription<std_msgs::msg::String>(
-      "/chatter", endoscan::core::QosProfile::default_profile(),
+      "/chatter", endoscan::core::QosProfile::default_profile().with_depth(100),
       [&](const std_msgs::msg::String& msg) {
         std::lock_guard<std::mutex> lock(mutex);
         heard.push_back(msg.data());
