@@ -1,1 +1,20 @@
+# endoscan_bench_transport: publish-to-callback latency and throughput of camera images
+# between two processes, per transport and QoS (see transport_bench_main.cpp).
+add_executable(endoscan_bench_transport
+  transport_bench_main.cpp
+  bench_process.cpp
+  bench_report.cpp
+  bench_roles.cpp
+  bench_stats.cpp)
+target_link_libraries(endoscan_bench_transport PRIVATE
+  endoscan_core endoscan_warnings CLI11::CLI11 nlohmann_json::nlohmann_json)
 
+# A cheap smoke test (about 16 s): fails when the pCLE stream delivers nothing.
+# tools/ is added before the top level calls enable_testing(), so tests registered in this
+# directory would never reach CTest; register it at the end of the top-level directory.
+if(ENDOSCAN_BUILD_TESTS)
+  cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL
+    add_test NAME bench_transport_smoke COMMAND endoscan_bench_transport --quick --cases pcle)
+  cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL
+    set_tests_properties bench_transport_smoke PROPERTIES TIMEOUT 60 LABELS bench)
+endif()

@@ -27,7 +27,7 @@ namespace endoscan::core {
 enum class TransportKind {
   kShmAndUdp,  ///< default: shared memory between processes on this machine, UDPv4 otherwise
   kUdp,        ///< UDPv4 only: across machines, and to test what crosses a network
-  kShm,        ///< shared memory only: one machine, nothing on any socket but discovery's
+  kShm,        ///< shared memory only, discovery included: one machine, no sockets at all
 };
 
 /// How the participant talks to the network. Defaults suit one machine or a LAN; every
