@@ -28,10 +28,13 @@ function(endoscan_generate_idl)
       string(APPEND include_lines "#include \"${pkg}/msg/${type}PubSubTypes.h\"\n")
       string(APPEND trait_lines "ENDOSCAN_MSG_TRAITS(${pkg}, ${type})\n")
     endforeach()
-    # One JVM start per package: fastddsgen is slow to start.
+    # One JVM start per package: fastddsgen is slow to start. Each run gets its own temporary
+    # folder: fastddsgen writes preprocessed copies of included files there under their own
+    # names, and parallel runs sharing /tmp overwrite each other's (Header.idl, ...).
+    set(tmp ${ARG_OUT_DIR}/.fastddsgen_tmp/${pkg})
     add_custom_command(OUTPUT ${outputs}
-      COMMAND ${CMAKE_COMMAND} -E make_directory ${out}
-      COMMAND ${FASTDDSGEN} -typeros2 -cs -replace -I ${ARG_IDL_DIR} -d ${out} ${idls_${pkg}}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${out} ${tmp}
+      COMMAND ${FASTDDSGEN} -typeros2 -cs -replace -t ${tmp} -I ${ARG_IDL_DIR} -d ${out} ${idls_${pkg}}
       DEPENDS ${all_idls}
       COMMENT "fastddsgen: ${pkg}"
       VERBATIM)
