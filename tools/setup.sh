@@ -9,6 +9,7 @@ PACKAGES=(
   fastdds-tools                                      # `fastdds shm clean` for crashed runs
   cyclonedds-dev cyclonedds-tools                    # second DDS, for the interop test
   libyaml-cpp-dev libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev libeigen3-dev
+  libopencv-dev                                      # simulator rendering, later vision
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-tidy
 )

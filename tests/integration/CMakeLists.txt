@@ -3,12 +3,13 @@ target_link_libraries(wire_peer PRIVATE endoscan_core endoscan_warnings)
 
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(integration_tests ${test_sources})
-target_link_libraries(integration_tests PRIVATE endoscan_core endoscan_test_support
+target_link_libraries(integration_tests PRIVATE endoscan_core endoscan_sim endoscan_test_support
   GTest::gtest_main endoscan_warnings)
 target_compile_definitions(integration_tests PRIVATE
   ENDOSCAN_EXE="$<TARGET_FILE:endoscan>"
   WIRE_PEER_EXE="$<TARGET_FILE:wire_peer>"
-  TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  ENDOSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(integration_tests endoscan wire_peer)
 include(GoogleTest)
 gtest_discover_tests(integration_tests PROPERTIES TIMEOUT 90 LABELS integration)

@@ -18,3 +18,16 @@ if(ENDOSCAN_BUILD_TESTS)
   cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL
     set_tests_properties bench_transport_smoke PROPERTIES TIMEOUT 60 LABELS bench)
 endif()
+
+# Simulator benchmarks (Google Benchmark): per device, and the whole world for 1 s.
+find_package(benchmark REQUIRED)
+foreach(area psm pcle stereo_render world)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_${area}.cpp)
+    add_executable(endoscan_bench_${area} bench_${area}.cpp)
+    target_link_libraries(endoscan_bench_${area} PRIVATE endoscan_sim benchmark::benchmark
+      endoscan_warnings)
+    target_compile_definitions(endoscan_bench_${area} PRIVATE
+      ENDOSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+      ENDOSCAN_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+  endif()
+endforeach()

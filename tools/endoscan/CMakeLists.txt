@@ -1,6 +1,6 @@
-add_library(endoscan_cli STATIC registry.cpp topic_tools.cpp commands.cpp)
+add_library(endoscan_cli STATIC registry.cpp topic_tools.cpp commands.cpp sim_command.cpp)
 target_include_directories(endoscan_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(endoscan_cli PUBLIC endoscan_core endoscan_demo CLI11::CLI11
+target_link_libraries(endoscan_cli PUBLIC endoscan_core endoscan_demo endoscan_sim_component CLI11::CLI11
   PRIVATE endoscan_warnings)
 
 add_executable(endoscan main.cpp)

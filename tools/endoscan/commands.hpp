@@ -16,5 +16,6 @@ void add_run_command(CLI::App& app, Action* action);
 void add_launch_command(CLI::App& app, Action* action, const std::string& self_exe);
 void add_components_command(CLI::App& app, Action* action);
 void add_topic_command(CLI::App& app, Action* action);
+void add_sim_command(CLI::App& app, Action* action);
 
 }  // namespace endoscan::cli

@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   endoscan::cli::add_launch_command(app, &action, self_executable(argv[0]));
   endoscan::cli::add_components_command(app, &action);
   endoscan::cli::add_topic_command(app, &action);
+  endoscan::cli::add_sim_command(app, &action);
   CLI11_PARSE(app, argc, argv);
   if (!log_level.empty() && !endoscan::core::set_log_level(log_level)) {
     std::fprintf(stderr, "error: --log-level: unknown level '%s'\n", log_level.c_str());

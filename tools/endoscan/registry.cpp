@@ -2,6 +2,7 @@
 
 #include "demo/listener.hpp"
 #include "demo/talker.hpp"
+#include "sim_component.hpp"
 
 namespace endoscan::cli {
 
@@ -12,6 +13,8 @@ const core::ComponentRegistry& component_registry() {
         "talker", "demo: publishes 'hello <n>' on /chatter"));
     components.add(core::make_component_info<demo::Listener>(
         "listener", "demo: logs what arrives on /chatter"));
+    components.add(core::make_component_info<sim::SimComponent>(
+        "sim", "simulated twin: tissue, dVRK PSM, stereo laparoscope, pCLE frame server"));
     return components;
   }();
   return registry;
