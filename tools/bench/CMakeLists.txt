@@ -31,3 +31,5 @@ foreach(area psm pcle stereo_render world)
       ENDOSCAN_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
   endif()
 endforeach()
+# The world benchmark places the probe through the simulator's own scenario helpers.
+target_link_libraries(endoscan_bench_world PRIVATE endoscan_sim_component)

@@ -3,6 +3,8 @@
 // arm, 80 endomicroscope frames, 25 stereo pairs), with the probe on the tissue and moving.
 // The real-time factor is 1 s divided by the time per iteration.
 #include "endoscan/sim/world.hpp"
+#include "scenario.hpp"
+#include "snapshot.hpp"
 
 #include <benchmark/benchmark.h>
 #include <opencv2/core.hpp>
@@ -42,6 +44,23 @@ void BM_SimulateOneSecondAllDevices(benchmark::State& state) {
       static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_SimulateOneSecondAllDevices)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The expensive case: the probe on the tissue, so every endomicroscope frame is textured.
+void BM_SimulateOneSecondInContact(benchmark::State& state) {
+  cv::setNumThreads(1);
+  World world(default_world());
+  const Pose on_tissue = endoscan::sim::probe_on_surface(world.surface(), 0.0, 0.0, 0.0);
+  if (!endoscan::sim::move_tip_to(world, on_tissue)) {
+    state.SkipWithError("could not place the probe on the tissue");
+    return;
+  }
+  std::uint64_t frame_index = 0;
+  for ([[maybe_unused]] auto _ : state) simulate_one_second(world, &frame_index);
+  state.counters["in_contact"] = world.contact().in_contact ? 1.0 : 0.0;
+  state.counters["real_time_factor"] = benchmark::Counter(
+      static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_SimulateOneSecondInContact)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_StereoPair(benchmark::State& state) {
   World world(default_world());
