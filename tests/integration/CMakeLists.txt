@@ -3,7 +3,8 @@ target_link_libraries(wire_peer PRIVATE endoscan_core endoscan_warnings)
 
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(integration_tests ${test_sources})
-target_link_libraries(integration_tests PRIVATE endoscan_core endoscan_sim endoscan_test_support
+find_package(OpenCV REQUIRED COMPONENTS imgcodecs)
+target_link_libraries(integration_tests PRIVATE endoscan_core endoscan_sim opencv_imgcodecs endoscan_test_support
   GTest::gtest_main endoscan_warnings)
 target_compile_definitions(integration_tests PRIVATE
   ENDOSCAN_EXE="$<TARGET_FILE:endoscan>"

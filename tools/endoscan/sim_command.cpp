@@ -43,7 +43,7 @@ int snapshot(const sim::SnapshotOptions& options) {
     std::fprintf(stderr, "error: %s\n", error.what());
     return 2;
   }
-  std::printf("wrote %s/{left,right,pcle}.png, depth.tiff, truth.yaml\n", options.out_dir.c_str());
+  std::printf("wrote %s/{left,right,pcle}.png, depth.tiff, surface.ply, truth.yaml\n", options.out_dir.c_str());
   return 0;
 }
 

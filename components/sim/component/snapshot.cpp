@@ -15,6 +15,7 @@ constexpr int kMaxSteps = 2000;   // 20 s of simulated time for homing and the m
 constexpr int kSettleSteps = 50;  // 0.5 s: servo lag settles
 constexpr int kCorrections = 8;
 constexpr double kToleranceM = 5e-6;
+constexpr double kMeshSpacingM = 2.5e-4;
 
 bool run_until(World& world, const std::function<bool()>& done, int max_steps = kMaxSteps) {
   for (int i = 0; i < max_steps; ++i) {
@@ -22,6 +23,25 @@ bool run_until(World& world, const std::function<bool()>& done, int max_steps = 
     if (done()) return true;
   }
   return false;
+}
+
+// The surface as a triangle mesh in the camera frame (metres), for MeshLab or CloudCompare.
+void write_surface_ply(const Surface& surface, const std::string& path) {
+  const Surface::Mesh mesh = surface.mesh(kMeshSpacingM);
+  const int faces = 2 * (mesh.nx - 1) * (mesh.ny - 1);
+  std::ofstream out(path);
+  out << "ply\nformat ascii 1.0\ncomment endoscan simulated tissue, camera frame, metres\n"
+      << "element vertex " << mesh.vertices_camera.size() << "\nproperty float x\n"
+      << "property float y\nproperty float z\nelement face " << faces
+      << "\nproperty list uchar int vertex_indices\nend_header\n";
+  for (const Vec3& v : mesh.vertices_camera) out << v.x() << " " << v.y() << " " << v.z() << "\n";
+  for (int j = 0; j + 1 < mesh.ny; ++j) {
+    for (int i = 0; i + 1 < mesh.nx; ++i) {
+      const int a = j * mesh.nx + i;
+      out << "3 " << a << " " << a + 1 << " " << a + mesh.nx << "\n";
+      out << "3 " << a + 1 << " " << a + mesh.nx + 1 << " " << a + mesh.nx << "\n";
+    }
+  }
 }
 
 void write_pose(std::ofstream& out, const char* name, const Pose& pose) {
@@ -80,6 +100,7 @@ core::Status write_snapshot(const SnapshotOptions& options) {
   cv::imwrite(dir + "right.png", stereo.right_bgr);
   cv::imwrite(dir + "depth.tiff", world.render_tissue_depth());
   cv::imwrite(dir + "pcle.png", world.render_pcle(Vec3::Zero(), 0));
+  write_surface_ply(world.surface(), dir + "surface.ply");
   std::ofstream truth(dir + "truth.yaml");
   write_pose(truth, "T_camera_tip_target", target);
   write_pose(truth, "T_camera_tip", world.T_camera_tip());

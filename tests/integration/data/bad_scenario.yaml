@@ -1,0 +1,4 @@
+sim:
+  ros__parameters:
+    tissue:
+      distance_mm: 250.0

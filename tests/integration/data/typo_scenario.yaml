@@ -1,0 +1,4 @@
+sim:
+  ros__parameters:
+    tissue:
+      textur: fibrous
