@@ -4,6 +4,8 @@
 #include "endoscan/core/clock.hpp"
 #include "endoscan/core/executor.hpp"
 
+#include "child_process.hpp"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -19,15 +21,7 @@ namespace {
 
 using namespace std::chrono_literals;
 
-// Polls `done` until it holds or `timeout` passes; true if it held.
-bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds timeout = 5000ms) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    std::this_thread::sleep_for(1ms);
-  }
-  return true;
-}
+using endoscan::test::wait_until;
 
 // Posts a job and waits until it has run: everything posted earlier has run too.
 bool drain(Executor& executor) {

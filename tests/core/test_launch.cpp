@@ -5,6 +5,8 @@
 #include "endoscan/core/host.hpp"
 #include "endoscan/core/launch.hpp"
 
+#include "child_process.hpp"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -25,14 +27,7 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
-bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds timeout = 5000ms) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    std::this_thread::sleep_for(2ms);
-  }
-  return true;
-}
+using endoscan::test::wait_until;
 
 bool contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;

@@ -10,6 +10,9 @@
 #include "endoscan/core/params.hpp"
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include "child_process.hpp"
+#include "pose_checks.hpp"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -33,14 +36,7 @@ namespace {
 using namespace std::chrono_literals;
 using geometry_msgs::msg::PoseStamped;
 
-bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds timeout = 5000ms) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    std::this_thread::sleep_for(2ms);
-  }
-  return true;
-}
+using endoscan::test::wait_until;
 
 int test_domain_id() {
   static std::atomic<unsigned> counter{0};
@@ -78,18 +74,7 @@ PoseStamped sample_pose(int seq = 0) {
   return pose;
 }
 
-void expect_same_pose(const PoseStamped& got, const PoseStamped& want) {
-  EXPECT_EQ(got.header().stamp().sec(), want.header().stamp().sec());
-  EXPECT_EQ(got.header().stamp().nanosec(), want.header().stamp().nanosec());
-  EXPECT_EQ(got.header().frame_id(), want.header().frame_id());
-  EXPECT_EQ(got.pose().position().x(), want.pose().position().x());
-  EXPECT_EQ(got.pose().position().y(), want.pose().position().y());
-  EXPECT_EQ(got.pose().position().z(), want.pose().position().z());
-  EXPECT_EQ(got.pose().orientation().x(), want.pose().orientation().x());
-  EXPECT_EQ(got.pose().orientation().y(), want.pose().orientation().y());
-  EXPECT_EQ(got.pose().orientation().z(), want.pose().orientation().z());
-  EXPECT_EQ(got.pose().orientation().w(), want.pose().orientation().w());
-}
+using endoscan::test::expect_same_pose;
 
 // The exact bytes the generated type puts on the wire for `message`.
 template <class T>

@@ -3,6 +3,7 @@
 // rt/ topics, every field intact, in both directions.
 #include "child_process.hpp"
 #include "interop_samples.h"
+#include "pose_checks.hpp"
 
 #include "endoscan/core/node.hpp"
 
@@ -91,17 +92,7 @@ TEST(CycloneInterop, CycloneReceivesOurPoseAndImageIntact) {
 }
 
 void expect_pose_intact(const geometry_msgs::msg::PoseStamped& got) {
-  const auto want = expected_pose(INTEROP_FRAME_ID_CYCLONE);
-  EXPECT_EQ(got.header().stamp().sec(), want.header().stamp().sec());
-  EXPECT_EQ(got.header().stamp().nanosec(), want.header().stamp().nanosec());
-  EXPECT_EQ(got.header().frame_id(), want.header().frame_id());
-  EXPECT_EQ(got.pose().position().x(), want.pose().position().x());
-  EXPECT_EQ(got.pose().position().y(), want.pose().position().y());
-  EXPECT_EQ(got.pose().position().z(), want.pose().position().z());
-  EXPECT_EQ(got.pose().orientation().x(), want.pose().orientation().x());
-  EXPECT_EQ(got.pose().orientation().y(), want.pose().orientation().y());
-  EXPECT_EQ(got.pose().orientation().z(), want.pose().orientation().z());
-  EXPECT_EQ(got.pose().orientation().w(), want.pose().orientation().w());
+  endoscan::test::expect_same_pose(got, expected_pose(INTEROP_FRAME_ID_CYCLONE));
 }
 
 void expect_image_intact(const sensor_msgs::msg::Image& got) {

@@ -4,6 +4,7 @@
 
 #include <sys/types.h>
 
+#include <chrono>
 #include <map>
 #include <string>
 #include <vector>
@@ -41,9 +42,14 @@ class ChildProcess {
 /// A ROS domain id in [1, 232] unlikely to collide with parallel tests.
 int random_domain_id();
 
-/// Polls `condition` every 10 ms until it holds or `timeout_s` passes.
+/// Polls `condition` every 2 ms until it holds or `timeout_s` passes.
 template <class Condition>
-bool wait_until(Condition condition, double timeout_s);
+bool wait_until(Condition condition, double timeout_s = 5.0);
+
+template <class Condition, class Rep, class Period>
+bool wait_until(Condition condition, std::chrono::duration<Rep, Period> timeout) {
+  return wait_until(condition, std::chrono::duration<double>(timeout).count());
+}
 
 }  // namespace endoscan::test
 
@@ -56,7 +62,7 @@ bool endoscan::test::wait_until(Condition condition, double timeout_s) {
                         std::chrono::duration<double>(timeout_s);
   while (std::chrono::steady_clock::now() < deadline) {
     if (condition()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
   return condition();
 }
