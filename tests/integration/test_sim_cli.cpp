@@ -93,8 +93,10 @@ TEST(SimCli, ClockRunsAtTheRequestedFractionOfRealTime) {
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   const double sim_s = static_cast<double>(sim_ns.load() - sim_start) * 1e-9;
   node.stop();
-  // Slower than real time is always reachable, even on a loaded machine or under ASan.
-  EXPECT_NEAR(sim_s / wall_s, 0.25, 0.06) << "simulated " << sim_s << " s in " << wall_s << " s";
+  // Slower than real time is reachable even on a loaded machine or under ASan; a stall makes
+  // the simulator fall behind (it never fast-forwards), so only the lower bound is loose.
+  EXPECT_LE(sim_s / wall_s, 0.27) << "simulated " << sim_s << " s in " << wall_s << " s";
+  EXPECT_GE(sim_s / wall_s, 0.15) << "simulated " << sim_s << " s in " << wall_s << " s";
 }
 
 }  // namespace

@@ -14,6 +14,7 @@ constexpr double kTickHz = 400.0;  // a common multiple of every device rate we 
 constexpr std::int64_t kTickNs = 2'500'000;
 constexpr double kTickS = 1.0 / kTickHz;
 const char* const kBaseFrame = "PSM1_base";
+constexpr std::chrono::milliseconds kMaxLag{100};
 
 using PoseStamped = geometry_msgs::msg::PoseStamped;
 
@@ -130,7 +131,7 @@ bool SimComponent::due(double rate_hz, std::uint64_t tick_index) const {
 }
 
 void SimComponent::run() {
-  const auto wall_start = std::chrono::steady_clock::now();
+  auto wall_start = std::chrono::steady_clock::now();
   auto last_report = wall_start;
   for (std::uint64_t tick_index = 1; running_.load(); ++tick_index) {
     try {
@@ -143,6 +144,9 @@ void SimComponent::run() {
                                          sim_elapsed / rates_.real_time_factor);
     const auto now = std::chrono::steady_clock::now();
     if (target > now) std::this_thread::sleep_until(target);
+    // After a stall, run on from here rather than fast-forwarding to catch up: a burst of
+    // simulated time would look like a clock jump to every component on /clock.
+    if (now - target > kMaxLag) wall_start += now - target;
     if (now - last_report > std::chrono::seconds(10)) {
       const double wall_s = std::chrono::duration<double>(now - wall_start).count();
       node_.log().info("simulated {:.1f} s in {:.1f} s ({:.2f}x real time)",
