@@ -16,7 +16,7 @@
 #include <atomic>
 #include <cmath>
 #include <mutex>
-#include <regex>
+#include <cstdlib>
 
 namespace {
 
@@ -43,15 +43,14 @@ class Sim : public ::testing::Test {
   void TearDown() override {
     if (node_) node_->stop();
   }
+  // The port the simulator logs ("frame server on 127.0.0.1:PORT"), or -1.
   int frame_server_port() {
-    const std::regex pattern("frame server on 127\\.0\\.0\\.1:([0-9]+)");
-    std::smatch match;
-    endoscan::test::wait_until([&] {
-      const std::string output = sim_->output();
-      return std::regex_search(output, match, pattern);
-    }, kStartS);
+    const std::string marker = "frame server on 127.0.0.1:";
+    endoscan::test::wait_until(
+        [&] { return sim_->output().find(marker) != std::string::npos; }, kStartS);
     const std::string output = sim_->output();
-    return std::regex_search(output, match, pattern) ? std::stoi(match[1]) : -1;
+    const auto at = output.find(marker);
+    return at == std::string::npos ? -1 : std::atoi(output.c_str() + at + marker.size());
   }
 
   endoscan::core::GraphWatcher graph_;
