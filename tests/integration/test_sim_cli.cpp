@@ -73,7 +73,10 @@ TEST(SimCli, SnapshotWritesEveryDevicesViewAndTheSurface) {
 TEST(SimCli, ClockRunsAtTheRequestedFractionOfRealTime) {
   const int domain = endoscan::test::random_domain_id();
   ChildProcess sim({ENDOSCAN_EXE, "sim", "--scenario", scenario("kidney_phantom.yaml"), "-p",
-                    "pcle.port:=0", "-p", "time.real_time_factor:=0.25"},
+                    "pcle.port:=0", "-p", "time.real_time_factor:=0.25",
+                    // A light world (1 Hz cameras), so that even an ASan build on a loaded
+                    // machine can keep the pace: this tests the pacing, not rendering speed.
+                    "-p", "rates.camera_hz:=1", "-p", "rates.pcle_hz:=1"},
                    environment(domain));
   endoscan::core::ContextOptions options;
   options.domain_id = domain;

@@ -32,8 +32,10 @@ TEST(Surface, NormalsVaryByAtLeastThirtyDegreesAcrossThePatch) {
   const Surface surface = default_surface();
   double widest_deg = 0.0;
   const Vec3 centre = surface.normal(0.0, 0.0);
-  for (double x = -0.02; x <= 0.02; x += 0.001) {
-    for (double y = -0.015; y <= 0.015; y += 0.001) {
+  for (int i = -20; i <= 20; ++i) {
+    for (int j = -15; j <= 15; ++j) {
+      const double x = 0.001 * i;
+      const double y = 0.001 * j;
       const double angle = std::acos(std::clamp(surface.normal(x, y).dot(centre), -1.0, 1.0));
       widest_deg = std::max(widest_deg, angle * kRadToDeg);
     }

@@ -66,7 +66,7 @@ void validate_pose(const Pose& T) {
 template <std::size_t N>
 void fill_normal_quantiles(std::array<float, N>& table) {
   for (std::size_t k = 0; k < N; ++k) {
-    const double p = (k + 0.5) / N;
+    const double p = (static_cast<double>(k) + 0.5) / static_cast<double>(N);
     double low = -10.0, high = 10.0;
     for (int i = 0; i < 60; ++i) {
       const double mid = 0.5 * (low + high);
@@ -158,8 +158,9 @@ std::optional<double> PcleRenderer::axis_hit_m(const Vec3& origin, const Vec3& a
   const bool start_outside = direction > 0.0;
   const double range = config_.max_range_mm * 1e-3;
   double previous = 0.0;
-  for (double t = kMarchStepM; t <= range + kMarchStepM; t += kMarchStepM) {
-    const double now = std::min(t, range);
+  const auto steps = static_cast<int>(std::ceil(range / kMarchStepM));
+  for (int step = 1; step <= steps; ++step) {
+    const double now = std::min(step * kMarchStepM, range);
     if (outside(direction * now) == start_outside) {
       previous = now;
       continue;
@@ -319,7 +320,7 @@ void PcleRenderer::add_noise(const cv::Mat& signal, std::uint64_t frame_index, c
         const double mean = std::max(0.0, static_cast<double>(s[c + k]) * q[c + k]);
         const float z = normal_quantiles_[(bits >> (16 * k)) & 0xfffu];
         const double v = config_.dark_offset_dn + mean + std::sqrt(mean * inv_photons + read_var) * z;
-        out[c + k] = static_cast<std::uint8_t>(std::clamp(v, 0.0, 255.0) + 0.5);  // round half up
+        out[c + k] = static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0, 255.0)));
       }
     }
   }
