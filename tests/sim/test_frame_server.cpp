@@ -352,6 +352,7 @@ TEST(FrameServer, SlowClientDropsFramesWithoutStallingTheOthers) {
   // box can deschedule a thread for tens of ms), most within a frame period.
   const auto frames = fast.frames();
   std::vector<double> latency_ms;
+  latency_ms.reserve(static_cast<std::size_t>(count));
   for (int i = 0; i < count; ++i) {
     latency_ms.push_back(std::chrono::duration<double, std::milli>(frames[i].second - published[i]).count());
   }

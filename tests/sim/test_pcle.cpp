@@ -109,7 +109,8 @@ double measure_hex_spacing_px(const cv::Mat& image) {
            du * dv * p(u0 + 1, v0 + 1);
   };
   double best_score = -1.0, best_radius = 0.0;
-  for (double radius = 0.385; radius <= 1.155; radius += 0.001) {  // spacings 3.0 .. 1.0 px
+  for (int step = 0; step <= 770; ++step) {  // radius 0.385 .. 1.155: spacings 3.0 .. 1.0 px
+    const double radius = 0.385 + 0.001 * step;
     double score = 0.0;
     int samples = 0;
     for (int k = 0; k < 720; ++k) {

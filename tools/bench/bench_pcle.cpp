@@ -31,10 +31,10 @@ Surface kidney() { return Surface(SurfaceConfig{}, Pose::Identity()); }
 void BM_RenderFrame(benchmark::State& state) {
   const Surface surface = kidney();
   PcleRenderer renderer({}, surface, texture_of(static_cast<int>(state.range(0))));
-  const Vec3 velocity(state.range(1) * 1e-3, 0, 0);
+  const Vec3 velocity(static_cast<double>(state.range(1)) * 1e-3, 0, 0);
   cv::Mat frame;
   std::uint64_t index = 0;
-  for (auto _ : state) {
+  for ([[maybe_unused]] auto _ : state) {
     // Walk across the tissue so every frame gathers fresh features.
     const double x_um = -2000.0 + 0.25 * static_cast<double>(index % 16000);
     Pose T = tip_over(x_um, 500.0, 0.0);
@@ -53,7 +53,7 @@ void BM_TextureRender300(benchmark::State& state) {
   map.d_row_um = {0.0, 0.8};
   cv::Mat out;
   double x = 0.0;
-  for (auto _ : state) {
+  for ([[maybe_unused]] auto _ : state) {
     map.origin_um = {x += 7.0, 0.0};
     texture.render(map, {300, 300}, out);
     benchmark::DoNotOptimize(out.data);
@@ -65,7 +65,7 @@ BENCHMARK(BM_TextureRender300)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
 /// The obvious alternative to render(): value() at every pixel (per-pixel feature lookup).
 void BM_TexturePointQueries300(benchmark::State& state) {
   const MicroTexture texture = texture_of(static_cast<int>(state.range(0)));
-  for (auto _ : state) {
+  for ([[maybe_unused]] auto _ : state) {
     double sum = 0.0;
     for (int r = 0; r < 300; ++r) {
       for (int c = 0; c < 300; ++c) sum += texture.value(0.8 * c, 0.8 * r);
@@ -77,7 +77,7 @@ void BM_TexturePointQueries300(benchmark::State& state) {
 BENCHMARK(BM_TexturePointQueries300)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
 
 void BM_BuildFibreBundle(benchmark::State& state) {
-  for (auto _ : state) {
+  for ([[maybe_unused]] auto _ : state) {
     FibreBundle bundle;
     benchmark::DoNotOptimize(bundle.core_count());
   }
@@ -87,11 +87,12 @@ BENCHMARK(BM_BuildFibreBundle)->Unit(benchmark::kMillisecond);
 void BM_EncodeFrame(benchmark::State& state) {
   const cv::Mat image(300, 300, CV_8UC1, cv::Scalar(77));
   std::uint64_t sequence = 0;
-  for (auto _ : state) {
+  for ([[maybe_unused]] auto _ : state) {
     auto bytes = encode_frame(image, sequence++, 0);
     benchmark::DoNotOptimize(bytes.data());
   }
-  state.SetBytesProcessed(state.iterations() * (300 * 300 + static_cast<std::int64_t>(kFrameHeaderBytes)));
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) *
+                         (std::int64_t{300} * 300 + static_cast<std::int64_t>(kFrameHeaderBytes)));
 }
 BENCHMARK(BM_EncodeFrame)->Unit(benchmark::kMicrosecond);
 
@@ -103,7 +104,7 @@ void BM_DecodeStream(benchmark::State& state) {
     const auto frame = encode_frame(image, static_cast<std::uint64_t>(i), 0);
     stream.insert(stream.end(), frame.begin(), frame.end());
   }
-  for (auto _ : state) {
+  for ([[maybe_unused]] auto _ : state) {
     FrameDecoder decoder;
     for (std::size_t i = 0; i < stream.size(); i += 65536) decoder.feed(stream.data() + i, std::min<std::size_t>(65536, stream.size() - i));
     while (auto item = decoder.pop()) benchmark::DoNotOptimize(item);

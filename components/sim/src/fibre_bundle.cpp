@@ -234,7 +234,7 @@ void FibreBundle::draw_response() {
   draw_cladding(canvas);
   for (const FibreCore& core : cores_) {
     splat(canvas, (core.x_px + 0.5) * ss - 0.5, (core.y_px + 0.5) * ss - 0.5,
-          core.diameter_px * ss * kFwhmToSigma, core.transmission);
+          core.diameter_px * static_cast<float>(ss) * kFwhmToSigma, core.transmission);
   }
   cv::resize(canvas, response_, cv::Size(config_.width_px, config_.height_px), 0, 0, cv::INTER_AREA);
   apply_falloff();
@@ -277,7 +277,7 @@ void FibreBundle::apply_falloff() {
       }
     }
   }
-  response_ *= count > 0 && sum > 0.0 ? count / sum : 1.0;
+  response_ *= count > 0 && sum > 0.0 ? static_cast<double>(count) / sum : 1.0;
 }
 
 void FibreBundle::apply(cv::Mat& signal) const {

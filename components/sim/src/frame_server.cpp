@@ -124,7 +124,7 @@ void FrameServer::close_all() {
   }
 }
 
-void FrameServer::publish(std::shared_ptr<const std::vector<std::uint8_t>> frame) {
+void FrameServer::publish(const std::shared_ptr<const std::vector<std::uint8_t>>& frame) {
   if (!frame || frame->size() < kFrameHeaderBytes) {
     throw std::invalid_argument("FrameServer::publish: not an encoded frame");
   }

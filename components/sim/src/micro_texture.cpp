@@ -197,7 +197,7 @@ class FibreField {
     for (const Tile& tile : make_tiles(map, size)) {
       fibres_near(fibres, tile, near);
       const int w = tile.col1 - tile.col0, h = tile.row1 - tile.row0;
-      std::fill(sums, sums + w * h, 0.0);
+      std::fill(sums, sums + static_cast<std::ptrdiff_t>(w) * h, 0.0);
       for (const Fibre* f : near) add_fibre(*f, map, tile, sums);
       for (int r = 0; r < h; ++r) {
         float* row = out.ptr<float>(tile.row0 + r) + tile.col0;
@@ -524,6 +524,7 @@ class CellularField final : public MicroTexture::Field {
   }
 
   double shade(const Nearest& n, const Pit& pit, double x, double y) const {
+    if (n.s1 == nullptr) return 0.0;  // no site in reach: cannot happen with jitter <= 0.8
     const CellSite& s = *n.s1;
     // Exact distance to the bisector of the two nearest sites: the Voronoi membrane.
     const double edge = (n.d2 - n.d1) * n.inv_twice_gap();

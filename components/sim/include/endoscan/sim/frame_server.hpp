@@ -70,7 +70,7 @@ class FrameServer {
   std::uint16_t port() const { return port_; }
 
   /// Queues one frame (header + payload as encode_frame() makes it) for every client.
-  void publish(std::shared_ptr<const std::vector<std::uint8_t>> encoded_frame);
+  void publish(const std::shared_ptr<const std::vector<std::uint8_t>>& encoded_frame);
   /// Encodes a CV_8UC1 / CV_16UC1 image and queues it.
   void publish(const cv::Mat& image, std::uint64_t sequence, std::int64_t timestamp_ns);
 
