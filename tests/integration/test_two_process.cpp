@@ -89,7 +89,7 @@ sensor_msgs::msg::Image camera_frame(std::uint32_t sequence) {
   image.width(720);
   image.encoding("bgr8");
   image.step(720 * 3);
-  image.data().resize(720U * 576U * 3U);
+  image.data().resize(std::size_t{720} * 576 * 3);
   for (std::size_t i = 0; i < image.data().size(); ++i) {
     image.data()[i] = static_cast<std::uint8_t>((i * 31U + sequence) & 0xFFU);
   }
