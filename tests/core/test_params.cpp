@@ -56,7 +56,7 @@ std::string error_of(const std::function<void()>& action) {
   try {
     action();
   } catch (const ParameterError& error) {
-    const std::string message = error.what();
+    std::string message = error.what();
     EXPECT_EQ(message.find('\n'), std::string::npos) << "not one line: " << message;
     return message;
   } catch (const std::exception& error) {
