@@ -27,3 +27,7 @@ target_include_directories(endoscan_core PUBLIC include)
 target_link_libraries(endoscan_core
   PUBLIC endoscan_msgs fastrtps fastcdr yaml-cpp spdlog::spdlog Threads::Threads
   PRIVATE endoscan_warnings)
+
+# The Status type alone, for DDS-free libraries that return it.
+add_library(endoscan_status INTERFACE)
+target_include_directories(endoscan_status INTERFACE include)
