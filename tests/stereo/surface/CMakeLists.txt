@@ -1,0 +1,5 @@
+add_executable(stereo_surface_tests test_surface_builder.cpp test_ply_and_depth_error.cpp)
+target_link_libraries(stereo_surface_tests PRIVATE endoscan_stereo_surface GTest::gtest_main
+  endoscan_warnings)
+include(GoogleTest)
+gtest_discover_tests(stereo_surface_tests PROPERTIES TIMEOUT 120 LABELS stereo)
