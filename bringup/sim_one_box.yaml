@@ -1,7 +1,10 @@
-# Everything on one machine. For now the simulated twin alone (the perception, mosaicking and
-# autonomy components join it as they land); watch it with
+# Everything on one machine: the simulated twin and the components that have landed so far
+# (the tracking, mosaicking and autonomy components join as they land); watch it with
 #   build/bin/endoscan topic hz /stereo/left/image_raw
 #   build/bin/endoscan topic echo /PSM1/operating_state
+#   build/bin/endoscan topic hz /surface/points   (latched: built once at start, and again
+#                                                  on each /surface/trigger or ScanRequest
+#                                                  with COMMAND_RECONSTRUCT)
 environment:
   ROS_LOCALHOST_ONLY: "1"
 processes:
@@ -9,3 +12,7 @@ processes:
     components:
       - component: sim
         params: ../config/sim/kidney_phantom.yaml
+  - name: stereo_reconstruction
+    components:
+      - component: stereo_reconstruction
+        params: ../config/stereo/stereo_reconstruction.yaml

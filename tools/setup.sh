@@ -9,7 +9,9 @@ PACKAGES=(
   fastdds-tools                                      # `fastdds shm clean` for crashed runs
   cyclonedds-dev cyclonedds-tools                    # second DDS, for the interop test
   libyaml-cpp-dev libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev libeigen3-dev
-  libopencv-dev                                      # simulator rendering, later vision
+  libopencv-dev                                      # simulator rendering, stereo, tracking
+  libpcl-dev                                         # surface normals (NormalEstimation)
+  opencv-doc                                         # real test data: chessboards, Middlebury Aloe
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-tidy
 )

@@ -17,10 +17,12 @@ target_link_libraries(endoscan_sim PUBLIC yaml-cpp)
 add_library(endoscan_sim_component STATIC
   component/scenario.cpp
   component/ros_conversions.cpp
+  component/sim_calibration.cpp
   component/sim_component.cpp
   component/snapshot.cpp)
 target_include_directories(endoscan_sim_component PUBLIC component)
 target_link_libraries(endoscan_sim_component PUBLIC endoscan_sim endoscan_core
+  endoscan_stereo_calibration
   PRIVATE endoscan_warnings)
 target_compile_definitions(endoscan_sim_component PRIVATE
   ENDOSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

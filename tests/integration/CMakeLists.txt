@@ -3,8 +3,9 @@ target_link_libraries(wire_peer PRIVATE endoscan_core endoscan_warnings)
 
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(integration_tests ${test_sources})
-find_package(OpenCV REQUIRED COMPONENTS imgcodecs)
-target_link_libraries(integration_tests PRIVATE endoscan_core endoscan_sim opencv_imgcodecs endoscan_test_support
+find_package(OpenCV REQUIRED COMPONENTS imgcodecs videoio)
+target_link_libraries(integration_tests PRIVATE endoscan_core endoscan_sim opencv_imgcodecs opencv_videoio endoscan_test_support
+  endoscan_stereo_component endoscan_sim_component
   GTest::gtest_main endoscan_warnings)
 target_compile_definitions(integration_tests PRIVATE
   ENDOSCAN_EXE="$<TARGET_FILE:endoscan>"

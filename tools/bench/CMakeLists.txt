@@ -33,3 +33,14 @@ foreach(area psm pcle stereo_render world)
 endforeach()
 # The world benchmark places the probe through the simulator's own scenario helpers.
 target_link_libraries(endoscan_bench_world PRIVATE endoscan_sim_component)
+
+# Stereo matching (ELAS, SGBM) on a simulator-rendered 720x576 pair and Middlebury Aloe.
+if(TARGET endoscan_stereo_matching)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+  add_executable(endoscan_bench_stereo_matching bench_stereo_matching.cpp)
+  target_link_libraries(endoscan_bench_stereo_matching PRIVATE endoscan_stereo_matching
+    endoscan_sim opencv_imgcodecs benchmark::benchmark endoscan_warnings)
+  target_compile_definitions(endoscan_bench_stereo_matching PRIVATE
+    ENDOSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    ENDOSCAN_OPENCV_DATA_DIR="/usr/share/doc/opencv-doc/examples/data")
+endif()

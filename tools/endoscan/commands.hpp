@@ -17,5 +17,8 @@ void add_launch_command(CLI::App& app, Action* action, const std::string& self_e
 void add_components_command(CLI::App& app, Action* action);
 void add_topic_command(CLI::App& app, Action* action);
 void add_sim_command(CLI::App& app, Action* action);
+void add_calibrate_command(CLI::App& app, Action* action);
+void add_stereo_command(CLI::App& app, Action* action);
+void add_evaluate_command(CLI::App& app, Action* action);
 
 }  // namespace endoscan::cli

@@ -3,6 +3,8 @@
 #include "demo/listener.hpp"
 #include "demo/talker.hpp"
 #include "sim_component.hpp"
+#include "stereo_camera_component.hpp"
+#include "stereo_reconstruction.hpp"
 
 namespace endoscan::cli {
 
@@ -15,6 +17,10 @@ const core::ComponentRegistry& component_registry() {
         "listener", "demo: logs what arrives on /chatter"));
     components.add(core::make_component_info<sim::SimComponent>(
         "sim", "simulated twin: tissue, dVRK PSM, stereo laparoscope, pCLE frame server"));
+    components.add(core::make_component_info<stereo::StereoCameraComponent>(
+        "stereo_camera", "stereo laparoscope driver: V4L2 devices, packed video or recordings"));
+    components.add(core::make_component_info<stereo::StereoReconstruction>(
+        "stereo_reconstruction", "tissue surface with normals from the stereo pair, on request"));
     return components;
   }();
   return registry;

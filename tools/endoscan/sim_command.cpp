@@ -5,7 +5,9 @@
 
 #include "endoscan/core/launch.hpp"
 #include "endoscan/core/logging.hpp"
+#include "endoscan/sim/calibration_board.hpp"
 
+#include <cstdint>
 #include <cstdio>
 #include <memory>
 
@@ -43,8 +45,53 @@ int snapshot(const sim::SnapshotOptions& options) {
     std::fprintf(stderr, "error: %s\n", error.what());
     return 2;
   }
-  std::printf("wrote %s/{left,right,pcle}.png, depth.tiff, surface.ply, truth.yaml\n", options.out_dir.c_str());
+  std::printf("wrote %s/{left,right,pcle}.png, depth.tiff, surface.ply, calibration.yaml, truth.yaml\n", options.out_dir.c_str());
   return 0;
+}
+
+/// `sim calibration-images`: the simulated laparoscope's view of a chessboard in N poses.
+struct CalibrationImagesOptions {
+  std::string out_dir;
+  int views = 15;
+  double square_mm = sim::ChessboardConfig{}.square_mm;
+  std::string board = "9x6";
+  std::uint32_t seed = sim::CalibrationPoseConfig{}.seed;
+};
+
+int calibration_images(const CalibrationImagesOptions& options) {
+  sim::CalibrationSetOptions set;
+  char x = 0;
+  char extra = 0;
+  if (std::sscanf(options.board.c_str(), "%d%c%d%c", &set.board.inner_cols, &x,
+                  &set.board.inner_rows, &extra) != 3 || (x != 'x' && x != 'X')) {
+    std::fprintf(stderr, "error: --board '%s': expected COLSxROWS, e.g. 9x6\n", options.board.c_str());
+    return 2;
+  }
+  set.out_dir = options.out_dir;
+  set.board.square_mm = options.square_mm;
+  set.poses.views = options.views;
+  set.poses.seed = options.seed;
+  try {
+    sim::write_calibration_set(set);
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "error: %s\n", error.what());
+    return 2;
+  }
+  std::printf("wrote %s/left01..%02d.png, right01..%02d.png, truth.yaml\n", options.out_dir.c_str(),
+              options.views, options.views);
+  return 0;
+}
+
+void add_calibration_images_command(CLI::App* sim_cmd, Action* action) {
+  auto options = std::make_shared<CalibrationImagesOptions>();
+  CLI::App* cmd = sim_cmd->add_subcommand(
+      "calibration-images", "Render chessboard pairs for `endoscan calibrate stereo`, with truth");
+  cmd->add_option("--out", options->out_dir, "Output folder")->required();
+  cmd->add_option("--views", options->views, "Number of board poses (1..99)")->capture_default_str();
+  cmd->add_option("--square-mm", options->square_mm, "Square side in mm")->capture_default_str();
+  cmd->add_option("--board", options->board, "Inner corners COLSxROWS")->capture_default_str();
+  cmd->add_option("--seed", options->seed, "Poses and sensor noise")->capture_default_str();
+  cmd->callback([options, action] { *action = [options] { return calibration_images(*options); }; });
 }
 
 }  // namespace
@@ -67,6 +114,7 @@ void add_sim_command(CLI::App& app, Action* action) {
   snap->add_option("--tip-y-mm", shot->tip_y_mm, "Tissue-frame y of the point under the probe");
   snap->add_option("--standoff-um", shot->standoff_um, "Tip above the surface (negative: pressed in)");
   snap->callback([shot, action] { *action = [shot] { return snapshot(*shot); }; });
+  add_calibration_images_command(cmd, action);
 }
 
 }  // namespace endoscan::cli

@@ -1,6 +1,7 @@
 #include "snapshot.hpp"
 
 #include "scenario.hpp"
+#include "sim_calibration.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -101,6 +102,9 @@ core::Status write_snapshot(const SnapshotOptions& options) {
   cv::imwrite(dir + "depth.tiff", world.render_tissue_depth());
   cv::imwrite(dir + "pcle.png", world.render_pcle(Vec3::Zero(), 0));
   write_surface_ply(world.surface(), dir + "surface.ply");
+  if (core::Status s = stereo::write_stereo_calibration(dir + "calibration.yaml", exact_calibration(world.camera())); !s) {
+    return s;
+  }
   std::ofstream truth(dir + "truth.yaml");
   write_pose(truth, "T_camera_tip_target", target);
   write_pose(truth, "T_camera_tip", world.T_camera_tip());

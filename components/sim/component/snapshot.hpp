@@ -21,8 +21,9 @@ struct SnapshotOptions {
 /// Builds the scenario's world, drives the simulated arm (enable, home, move_cp) until the
 /// probe tip reaches the requested pose, and writes left.png, right.png (bgr8 as published),
 /// depth.tiff (left depth, float metres, tissue only), pcle.png (the endomicroscope frame) and
-/// surface.ply (the tissue mesh in the camera frame) and truth.yaml (true poses and the arm's
-/// reported pose).
+/// surface.ply (the tissue mesh in the camera frame), calibration.yaml (the pair's exact
+/// stereo calibration, for `endoscan stereo --calib`) and truth.yaml (true poses and the
+/// arm's reported pose).
 core::Status write_snapshot(const SnapshotOptions& options);
 
 /// Drives `world`'s arm through its CRTK interface until the tip is at `T_camera_tip`

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 namespace endoscan::stereo {
@@ -22,10 +23,14 @@ DepthErrorStats depth_error(const cv::Mat& z_estimated_m, const cv::Mat& z_true_
       if (estimate > 0.0F) errors_mm.push_back((estimate - truth) * 1e3);
     }
   }
+  return depth_error_stats(std::move(errors_mm), with_truth);
+}
+
+DepthErrorStats depth_error_stats(std::vector<double> errors_mm, int pixels_with_truth) {
   DepthErrorStats stats;
   stats.pixels_compared = static_cast<int>(errors_mm.size());
   if (errors_mm.empty()) return stats;
-  stats.density = static_cast<double>(errors_mm.size()) / with_truth;
+  stats.density = pixels_with_truth > 0 ? static_cast<double>(errors_mm.size()) / pixels_with_truth : 0.0;
   double sum_abs = 0.0, sum_sq = 0.0, sum = 0.0;
   for (const double e : errors_mm) {
     sum_abs += std::abs(e);

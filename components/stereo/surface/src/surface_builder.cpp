@@ -63,7 +63,7 @@ void SurfaceBuilder::collect_points(const cv::Mat& xyz, const cv::Mat& disparity
   for (int row = 0; row < xyz.rows; row += stride) {
     for (int col = 0; col < xyz.cols; col += stride) {
       if (!(disparity_px.at<float>(row, col) > 0.0F)) continue;
-      const cv::Vec3f p = xyz.at<cv::Vec3f>(row, col);
+      const cv::Vec3f& p = xyz.at<cv::Vec3f>(row, col);
       if (!std::isfinite(p[2]) || p[2] < options_.depth_min_m || p[2] > options_.depth_max_m) continue;
       const cv::Vec3b bgr = colour_at(left_rect, row, col);
       SurfacePoint point;
@@ -87,29 +87,26 @@ void SurfaceBuilder::estimate_normals(SurfaceCloud* cloud) const {
   for (const SurfacePoint& p : cloud->points) input->points.emplace_back(p.x, p.y, p.z);
   input->width = static_cast<std::uint32_t>(input->points.size());
   input->height = 1;
-  pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> estimator;
-  estimator.setInputCloud(input);
-  estimator.setSearchMethod(pcl::search::KdTree<pcl::PointXYZ>::Ptr(new pcl::search::KdTree<pcl::PointXYZ>));
-  estimator.setRadiusSearch(options_.normal_radius_m);
-  estimator.setViewPoint(0.0F, 0.0F, 0.0F);  // the left optical centre: normals face the scope
-  pcl::PointCloud<pcl::Normal> normals;
-  estimator.compute(normals);
-  // A fit on too few neighbours is noise; NormalEstimation gives NaN for fewer than three.
   pcl::search::KdTree<pcl::PointXYZ> tree;
   tree.setInputCloud(input);
+  // NormalEstimation's own per-point steps (pcl::computePointNormal: the least-squares plane
+  // of the neighbourhood, then the flip toward the viewpoint), with one radius search a
+  // point that also gives the neighbour count the fit needs.
   std::vector<int> indices;
   std::vector<float> distances;
   std::size_t kept = 0;
   for (std::size_t i = 0; i < cloud->points.size(); ++i) {
-    const pcl::Normal& n = normals.points[i];
-    if (!std::isfinite(n.normal_x)) continue;
-    const int found = tree.radiusSearch(input->points[i], options_.normal_radius_m, indices,
-                                        distances, static_cast<unsigned>(options_.normal_min_neighbours));
+    const int found = tree.radiusSearch(input->points[i], options_.normal_radius_m, indices, distances);
     if (found < options_.normal_min_neighbours) continue;
+    Eigen::Vector4f plane;
+    float curvature = 0.0F;
+    if (!pcl::computePointNormal(*input, indices, plane, curvature) || !std::isfinite(plane[0])) continue;
+    const pcl::PointXYZ& q = input->points[i];
+    pcl::flipNormalTowardsViewpoint(q, 0.0F, 0.0F, 0.0F, plane[0], plane[1], plane[2]);  // the scope's centre
     SurfacePoint point = cloud->points[i];
-    point.normal_x = n.normal_x;
-    point.normal_y = n.normal_y;
-    point.normal_z = n.normal_z;
+    point.normal_x = plane[0];
+    point.normal_y = plane[1];
+    point.normal_z = plane[2];
     cloud->points[kept++] = point;
   }
   cloud->points.resize(kept);

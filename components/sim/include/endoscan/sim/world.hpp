@@ -69,6 +69,9 @@ class World {
   StereoFrame render_stereo(const Pose& T_camera_tip_shutter_open);
   /// The left camera's depth of the tissue alone (CV_32F metres, 0 where none): ground truth.
   cv::Mat render_tissue_depth() { return stereo_renderer_->render_tissue_only().left_depth_m; }
+  /// The stereo pair with no instrument in view, and its left depth (what a surface
+  /// reconstruction is measured against).
+  StereoFrame render_tissue_stereo() { return stereo_renderer_->render_tissue_only(); }
   /// One endomicroscope frame at the current tip pose, moving at `tip_velocity_camera_mps`.
   cv::Mat render_pcle(const Vec3& tip_velocity_camera_mps, std::uint64_t frame_index);
   ProbeContact contact() const { return pcle_renderer_->contact(T_tissue_tip()); }

@@ -4,6 +4,8 @@
 
 #include <opencv2/core.hpp>
 
+#include <vector>
+
 namespace endoscan::stereo {
 
 /// Statistics of z_estimated - z_true over the pixels where both exist, in millimetres.
@@ -21,6 +23,9 @@ struct DepthErrorStats {
 /// 0 where unknown. mask (optional, CV_8U): only non-zero pixels are compared.
 DepthErrorStats depth_error(const cv::Mat& z_estimated_m, const cv::Mat& z_true_m,
                             const cv::Mat& mask = cv::Mat());
+
+/// The same statistics from signed errors (mm) and the number of pixels that had a truth.
+DepthErrorStats depth_error_stats(std::vector<double> errors_mm, int pixels_with_truth);
 
 /// Depth (z, metres) of each pixel of a disparity map through the pair's Q matrix
 /// (z = f * baseline / (d - (cx - cx_right))), 0 where d <= 0 or the depth is not positive.

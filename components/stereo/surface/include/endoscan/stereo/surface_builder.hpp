@@ -23,9 +23,10 @@ struct SurfaceOptions {
 };
 
 /// Turns a disparity map into 3D points with cv::reprojectImageTo3D and the stereo pair's Q
-/// matrix, then fits a tangent plane to each point's neighbourhood (PCL NormalEstimation,
-/// Rusu's least-squares plane: the normal is the eigenvector of the smallest eigenvalue of
-/// the neighbourhood covariance) and turns each normal toward the camera's optical centre.
+/// matrix, then fits a tangent plane to each point's neighbourhood with NormalEstimation's
+/// own routine (pcl::computePointNormal, Rusu's least-squares plane: the normal is the
+/// eigenvector of the smallest eigenvalue of the neighbourhood covariance) and turns each
+/// normal toward the camera's optical centre (pcl::flipNormalTowardsViewpoint).
 /// Points without enough neighbours for a plane are dropped rather than given a guessed
 /// normal. Stateless apart from its options; safe to share between threads.
 class SurfaceBuilder {

@@ -1,0 +1,5 @@
+add_executable(stereo_component_tests test_surface_msgs.cpp test_ros_image.cpp)
+target_link_libraries(stereo_component_tests PRIVATE endoscan_stereo_component GTest::gtest_main
+  endoscan_warnings)
+include(GoogleTest)
+gtest_discover_tests(stereo_component_tests PROPERTIES TIMEOUT 120 LABELS stereo)

@@ -1,0 +1,6 @@
+add_executable(stereo_pipeline_tests test_stereo_reconstructor.cpp)
+target_link_libraries(stereo_pipeline_tests PRIVATE endoscan_stereo_pipeline endoscan_sim_component
+  GTest::gtest_main endoscan_warnings)
+target_compile_definitions(stereo_pipeline_tests PRIVATE ENDOSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+include(GoogleTest)
+gtest_discover_tests(stereo_pipeline_tests PROPERTIES TIMEOUT 120 LABELS stereo)
