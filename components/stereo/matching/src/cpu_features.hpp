@@ -4,7 +4,8 @@
 /// -march flag, so AVX2 functions carry their own target attribute and run only when the CPU
 /// has the extension.
 
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+// ENDOSCAN_STEREO_NO_AVX2 builds only the SSE2 kernels (to check them on an AVX2 machine).
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(ENDOSCAN_STEREO_NO_AVX2)
 #define ENDOSCAN_STEREO_AVX2 1
 #include <immintrin.h>
 #endif

@@ -216,8 +216,36 @@ class LaneMinimum {
   __m128i best_ = _mm_set1_epi32(std::numeric_limits<std::int32_t>::max());
 };
 
+/// consider_windows() when every lane's window has the same length: no lane runs past its
+/// end, so nothing is clamped or rejected.
+void consider_equal_windows(const GroupWindows& group, std::ptrdiff_t lut_steps,
+                            LaneMinimum& minimum) {
+  const __m128i r0 = load16(group.ref[0]), r1 = load16(group.ref[1]), r2 = load16(group.ref[2]),
+                r3 = load16(group.ref[3]);
+  __m128i d = _mm_loadu_si128(reinterpret_cast<const __m128i*>(group.lo));
+  const std::uint8_t* o0 = group.other[0];
+  const std::uint8_t* o1 = group.other[1];
+  const std::uint8_t* o2 = group.other[2];
+  const std::uint8_t* o3 = group.other[3];
+  const std::ptrdiff_t stride = group.stride;
+  for (std::ptrdiff_t k = 0; k <= group.max_span; ++k, d = _mm_add_epi32(d, _mm_set1_epi32(1))) {
+    const std::ptrdiff_t at = k * lut_steps;
+    const __m128i prior = _mm_setr_epi32(group.prior[0][at], group.prior[1][at],
+                                         group.prior[2][at], group.prior[3][at]);
+    const std::ptrdiff_t offset = k * stride;
+    minimum.consider(four_sads(_mm_sad_epu8(load16(o0 + offset), r0), _mm_sad_epu8(load16(o1 + offset), r1),
+                               _mm_sad_epu8(load16(o2 + offset), r2), _mm_sad_epu8(load16(o3 + offset), r3)),
+                     prior, d, _mm_setzero_si128());
+  }
+}
+
 /// The plane windows of a group, offset k of every pixel's window at a time.
 void consider_windows(const GroupWindows& group, std::ptrdiff_t lut_steps, LaneMinimum& minimum) {
+  if (group.span[0] == group.max_span && group.span[1] == group.max_span &&
+      group.span[2] == group.max_span && group.span[3] == group.max_span) {
+    consider_equal_windows(group, lut_steps, minimum);
+    return;
+  }
   const __m128i r0 = load16(group.ref[0]), r1 = load16(group.ref[1]), r2 = load16(group.ref[2]),
                 r3 = load16(group.ref[3]);
   const __m128i lo = _mm_loadu_si128(reinterpret_cast<const __m128i*>(group.lo));
@@ -245,39 +273,6 @@ void consider_windows(const GroupWindows& group, std::ptrdiff_t lut_steps, LaneM
 }
 
 #if defined(ENDOSCAN_STEREO_AVX2)
-/// consider_windows() with the priors gathered from the LUT in one instruction.
-__attribute__((target("avx2"))) void consider_windows_avx2(const GroupWindows& group,
-                                                           const int* prior_lut, int lut_steps,
-                                                           LaneMinimum& minimum) {
-  const __m128i r0 = load16(group.ref[0]), r1 = load16(group.ref[1]), r2 = load16(group.ref[2]),
-                r3 = load16(group.ref[3]);
-  const __m128i lo = _mm_loadu_si128(reinterpret_cast<const __m128i*>(group.lo));
-  const __m128i span = _mm_loadu_si128(reinterpret_cast<const __m128i*>(group.span));
-  const __m128i last4 = _mm_max_epi32(span, _mm_setzero_si128());
-  const __m128i index = _mm_loadu_si128(reinterpret_cast<const __m128i*>(group.prior_index));
-  const __m128i gentle = _mm_loadu_si128(reinterpret_cast<const __m128i*>(group.gentle));
-  const __m128i lut = _mm_set1_epi32(lut_steps);
-  int last[GroupWindows::kSize];
-  for (int j = 0; j < GroupWindows::kSize; ++j) {
-    last[j] = std::max(group.span[j], 0);
-  }
-  for (int k = 0; k <= group.max_span; ++k) {
-    // Lanes past their own window re-read their last entry (in range) and are rejected.
-    std::ptrdiff_t step[GroupWindows::kSize];
-    for (int j = 0; j < GroupWindows::kSize; ++j) {
-      step[j] = std::min(k, last[j]);
-    }
-    auto sad = [&](__m128i r, int j) {
-      return _mm_sad_epu8(load16(group.other[j] + step[j] * group.stride), r);
-    };
-    const __m128i kk = _mm_set1_epi32(k);
-    const __m128i at = _mm_add_epi32(index, _mm_mullo_epi32(_mm_min_epi32(kk, last4), lut));
-    const __m128i prior = _mm_mask_i32gather_epi32(_mm_setzero_si128(), prior_lut, at, gentle, 4);
-    minimum.consider(four_sads(sad(r0, 0), sad(r1, 1), sad(r2, 2), sad(r3, 3)), prior,
-                     _mm_add_epi32(lo, kk), _mm_cmpgt_epi32(kk, span));
-  }
-}
-
 /// A group's candidate disparities (ascending, all <= the largest d_hi) and what scores them.
 struct CandidateRun {
   const std::uint8_t* ref = nullptr;    ///< the four reference descriptors, contiguous
@@ -343,15 +338,7 @@ void DenseMatcher::match_group(const DenseMatchInput& input, int u0, int v,
   GroupWindows group;
   load_windows(input, u0, v, invalid, group);
   LaneMinimum minimum(pack_bits_, cost_floor_);
-#if defined(ENDOSCAN_STEREO_AVX2)
-  if (has_avx2()) {
-    consider_windows_avx2(group, prior_lut_.data(), kLutSteps, minimum);
-  } else {
-    consider_windows(group, kLutSteps, minimum);
-  }
-#else
   consider_windows(group, kLutSteps, minimum);
-#endif
   // The same candidate list for all four pixels: one contiguous run of other descriptors.
   const std::ptrdiff_t stride = static_cast<std::ptrdiff_t>(input.sign) * DescriptorImage::kBytes;
   const std::uint8_t* ref = input.ref->at(u0, v);
@@ -469,8 +456,6 @@ void DenseMatcher::finish_windows(const DenseMatchInput& input, int u0, int v,
   for (int j = 0; j < kGroup; ++j) {
     group.valid[j] = invalid[j] == 0;
     group.prior[j] = (gentle[j] != 0 ? prior : no_prior) + index[j];
-    group.prior_index[j] = gentle[j] != 0 ? index[j] : 0;
-    group.gentle[j] = gentle[j];
     const std::ptrdiff_t offset = static_cast<std::ptrdiff_t>(j) * DescriptorImage::kBytes;
     group.ref[j] = ref + offset;
     // Reads stay at the pixel itself for an empty window.

@@ -71,7 +71,7 @@ class DiagonalPairs {
   __m256i r0_, r1_, r2_, r3_;
 };
 
-/// Costs of disparities [i, i + 8) in order. A diagonal SAD is at most 4 x 16 x 255 < 2^15, so
+/// Costs of disparities [i, i + 8) in order. A cost is at most 4 x 16 x 255 = 16320 < 2^15, so
 /// the four pair sums pack as 16-bit words into one register before the halves are added.
 __attribute__((target("avx2"))) __m256i eight_costs(const DiagonalPairs& pairs,
                                                    const std::uint8_t* const* o,
@@ -116,6 +116,8 @@ __attribute__((target("avx2"))) int diagonal_costs_avx2(const std::uint8_t* cons
     best_cost = better ? lane_best[l] : best_cost;
   }
   for (; i < count; ++i) {
+    // The lower half is disparity i; the upper one (i - 1, or i + 1 still inside the row
+    // since the other pixel keeps a margin of kSupportMargin) is ignored.
     const __m128i sum = _mm256_castsi256_si128(pairs.sad(o, i * step));
     const int cost = _mm_cvtsi128_si32(_mm_add_epi64(sum, _mm_unpackhi_epi64(sum, sum)));
     costs[i] = cost;

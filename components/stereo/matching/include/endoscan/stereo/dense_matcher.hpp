@@ -46,8 +46,6 @@ struct GroupWindows {
   int span[kSize] = {};  ///< hi - lo, -1 if empty
   bool valid[kSize] = {};
   const int* prior[kSize] = {};            ///< prior of lo, then every kLutSteps
-  int prior_index[kSize] = {};             ///< prior[j] - prior LUT, 0 without a prior
-  std::int32_t gentle[kSize] = {};         ///< all ones where the prior applies
   const std::uint8_t* ref[kSize] = {};     ///< the pixel's descriptor
   const std::uint8_t* other[kSize] = {};   ///< the other descriptor at lo
   std::ptrdiff_t stride = 0;               ///< bytes per disparity step in the other image
