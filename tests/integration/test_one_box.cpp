@@ -49,7 +49,7 @@ TEST(OneBox, SurfaceIsBuiltAtStartAndNothingReadsTheGroundTruth) {
       "/surface/points", endoscan::core::QosProfile::latched(),
       [&](const sensor_msgs::msg::PointCloud2& msg) { points = msg.width(); });
   node.start();
-  EXPECT_TRUE(endoscan::test::wait_until([&] { return points.load() > 0; }, 90.0)) << launch.output();
+  ASSERT_TRUE(endoscan::test::wait_until([&] { return points.load() > 0; }, 60.0)) << launch.output();
   EXPECT_GT(points.load(), 8000U);
   ASSERT_TRUE(endoscan::test::wait_until([&] { return graph.topics().count("/sim/truth/probe_tip") == 1; }, 30.0));
   for (const auto& [topic, types] : graph.topics()) {

@@ -1,6 +1,6 @@
 // stereo_reconstruction as a real process beside the simulator: a request over DDS gives a
-// latched surface that matches the simulated tissue, and a request nobody can serve is
-// reported without taking the component down.
+// latched surface that matches the simulated tissue, and a request nobody can serve yet is
+// reported, kept, and served once the cameras start.
 #include "child_process.hpp"
 #include "surface_msgs.hpp"
 
@@ -137,14 +137,17 @@ TEST_F(StereoReconstructionProcess, RequestGivesALatchedSurfaceOnTheSimulatedTis
   EXPECT_EQ(late.cloud->header().stamp().nanosec(), inbox_.cloud->header().stamp().nanosec());
 }
 
-TEST_F(StereoReconstructionProcess, RequestWithoutCamerasIsReportedAndTheComponentStaysUp) {
+TEST_F(StereoReconstructionProcess, RequestWithoutCamerasIsReportedAndServedWhenTheyStart) {
   const auto reconstruction = start_reconstruction();
   EXPECT_FALSE(request_until_cloud(8));
   EXPECT_TRUE(endoscan::test::wait_until(
-      [&] { return reconstruction->output().find("no stereo pair with equal stamps arrived") != std::string::npos; }, 10.0))
+      [&] { return reconstruction->output().find("no stereo pair with equal stamps has arrived") != std::string::npos; }, 10.0))
       << reconstruction->output();
   EXPECT_TRUE(reconstruction->running());
   EXPECT_EQ(inbox_.received(), 0);
+  // The request still waits: cameras that start late get it served without asking again.
+  ChildProcess sim({ENDOSCAN_EXE, "sim", "--scenario", scenario_file(), "-p", "pcle.port:=0"}, environment(domain_));
+  EXPECT_TRUE(endoscan::test::wait_until([&] { return inbox_.received() > 0; }, 60.0)) << reconstruction->output();
 }
 
 }  // namespace

@@ -66,7 +66,7 @@ void StereoReconstruction::declare_options(const core::Params& params) {
   calibration_file_ = params.declare("calibration_file", "", "Stereo calibration YAML (empty: use the camera_info topics)");
   ply_path_ = params.declare("ply_path", "", "Also write each surface to this PLY file (empty: do not)");
   frame_id_ = params.declare("frame_id", "camera", "Frame of the published cloud (the left optical frame)");
-  request_timeout_s_ = params.declare("request_timeout_s", 5.0, "Give up on a request after this long without a stereo pair, s", core::Range{0.1, 600.0});
+  request_timeout_s_ = params.declare("request_timeout_s", 5.0, "Warn this often while a request waits for a stereo pair, s", core::Range{0.1, 600.0});
   if (!calibration_file_.empty()) {
     StereoCalibration calibration;
     if (core::Status read = read_stereo_calibration(calibration_file_, &calibration); !read) {
@@ -149,15 +149,17 @@ void StereoReconstruction::check_timeout() {
     return;
   }
   const double waited_s = static_cast<double>(node_.now_ns() - request_started_ns_) * 1e-9;
-  if (waited_s < request_timeout_s_) return;
-  node_.log().error("no stereo pair with equal stamps arrived in {:.1f} s: is the camera (or the sim) running "
-                    "and publishing /stereo/left/image_raw and /stereo/right/image_raw? Request dropped; ask again.",
-                    waited_s);
-  finish_request();
+  if (waited_s < request_timeout_s_ * static_cast<double>(warnings_ + 1)) return;
+  ++warnings_;
+  // Keep waiting: a surface asked for at start-up must not be lost to a slow camera start.
+  node_.log().warn("no stereo pair with equal stamps has arrived in {:.0f} s: is the camera (or the sim) running "
+                   "and publishing /stereo/left/image_raw and /stereo/right/image_raw? Still waiting.",
+                   waited_s);
 }
 
 void StereoReconstruction::finish_request() {
   request_started_ns_ = -1;
+  warnings_ = 0;
   images_ = std::make_unique<Images>();
 }
 

@@ -19,8 +19,9 @@ namespace endoscan::stereo {
 /// whose stamps agree, runs StereoReconstructor and publishes /surface/points latched
 /// (reliable, transient local) in the left camera frame, optionally writing a PLY file.
 /// Rectification comes from `calibration_file`, or from the latched camera_info of both
-/// cameras when that is empty (as stereo_image_proc does). A request that sees no pair
-/// within `request_timeout_s` is dropped with an error saying what to check.
+/// cameras when that is empty (as stereo_image_proc does). A request waits until a pair
+/// arrives, warning every `request_timeout_s` with what to check: a surface asked for at
+/// start-up is not lost to a camera that starts slowly.
 class StereoReconstruction : public core::Component {
  public:
   StereoReconstruction(core::Node& node, const core::Params& params);
@@ -50,6 +51,7 @@ class StereoReconstruction : public core::Component {
   std::optional<CameraCalibration> left_info_, right_info_;
   std::unique_ptr<Images> images_;
   std::int64_t request_started_ns_ = -1;  ///< -1: no request pending
+  int warnings_ = 0;                      ///< "still waiting" warnings of this request
   std::shared_ptr<core::Publisher<sensor_msgs::msg::PointCloud2>> cloud_pub_;
   std::shared_ptr<core::Subscription<endoscan_msgs::msg::ScanRequest>> request_sub_;
   std::shared_ptr<core::Subscription<std_msgs::msg::Empty>> trigger_sub_;
