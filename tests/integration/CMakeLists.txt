@@ -14,4 +14,10 @@ target_compile_definitions(integration_tests PRIVATE
   ENDOSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(integration_tests endoscan wire_peer)
 include(GoogleTest)
-gtest_discover_tests(integration_tests PROPERTIES TIMEOUT 90 LABELS integration)
+# The transport round trips move 1.2 MB frames over shared memory alone; beside the stereo
+# tests' simulators under ASan they miss their 20 s (they pass in about 1 s alone), so they
+# run by themselves.
+gtest_discover_tests(integration_tests TEST_FILTER "-Transports/*"
+  PROPERTIES TIMEOUT 90 LABELS integration)
+gtest_discover_tests(integration_tests TEST_FILTER "Transports/*"
+  PROPERTIES TIMEOUT 90 LABELS integration RUN_SERIAL TRUE)
