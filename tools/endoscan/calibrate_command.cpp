@@ -36,17 +36,6 @@ bool expand_glob(const std::string& pattern, std::vector<std::string>* files) {
   return rc == 0 && !files->empty();
 }
 
-bool parse_board(const std::string& text, cv::Size* board) {
-  int cols = 0;
-  int rows = 0;
-  char x = 0;
-  char extra = 0;
-  if (std::sscanf(text.c_str(), "%d%c%d%c", &cols, &x, &rows, &extra) != 3) return false;
-  if ((x != 'x' && x != 'X') || cols < 2 || rows < 2) return false;
-  *board = cv::Size(cols, rows);
-  return true;
-}
-
 int fail(const std::string& message) {
   std::fprintf(stderr, "error: %s\n", message.c_str());
   return 2;
@@ -75,7 +64,7 @@ void print_report(const stereo::StereoCalibrationReport& report,
 
 int calibrate_stereo(const CalibrateStereoOptions& cli) {
   stereo::StereoCalibrationOptions options;
-  if (!parse_board(cli.board, &options.board_inner_corners)) {
+  if (!parse_board(cli.board, &options.board_inner_corners.width, &options.board_inner_corners.height)) {
     return fail("--board '" + cli.board + "': expected inner corners as COLSxROWS, e.g. 9x6");
   }
   if (!expand_glob(cli.left_pattern, &options.left_files)) {
@@ -118,6 +107,18 @@ void add_stereo_subcommand(CLI::App* calibrate, Action* action) {
 }
 
 }  // namespace
+
+bool parse_board(const std::string& text, int* cols, int* rows) {
+  int c = 0;
+  int r = 0;
+  char x = 0;
+  char extra = 0;
+  if (std::sscanf(text.c_str(), "%d%c%d%c", &c, &x, &r, &extra) != 3) return false;
+  if ((x != 'x' && x != 'X') || c < 2 || r < 2) return false;
+  *cols = c;
+  *rows = r;
+  return true;
+}
 
 void add_calibrate_command(CLI::App& app, Action* action) {
   CLI::App* cmd = app.add_subcommand("calibrate", "Calibrate the cameras (and, later, the robot)");

@@ -60,10 +60,7 @@ struct CalibrationImagesOptions {
 
 int calibration_images(const CalibrationImagesOptions& options) {
   sim::CalibrationSetOptions set;
-  char x = 0;
-  char extra = 0;
-  if (std::sscanf(options.board.c_str(), "%d%c%d%c", &set.board.inner_cols, &x,
-                  &set.board.inner_rows, &extra) != 3 || (x != 'x' && x != 'X')) {
+  if (!parse_board(options.board, &set.board.inner_cols, &set.board.inner_rows)) {
     std::fprintf(stderr, "error: --board '%s': expected COLSxROWS, e.g. 9x6\n", options.board.c_str());
     return 2;
   }

@@ -42,7 +42,7 @@ bool has_tiff_extension(const std::string& path) {
 
 stereo::ReconstructionOptions reconstruction_options(const StereoOptions& o) {
   stereo::ReconstructionOptions r;
-  r.matcher.method = o.method == "sgbm" ? stereo::MatcherMethod::kSgbm : stereo::MatcherMethod::kElas;
+  (void)stereo::parse_matcher_method(o.method, &r.matcher.method);  // CLI11 admits only elas, sgbm
   r.matcher.preset = o.preset;
   r.matcher.disp_min = o.disp_min;
   r.matcher.disp_max = o.disp_max;

@@ -37,11 +37,12 @@ core::Status calibration_for(const StereoEvaluationOptions& options, const sim::
 
 core::Status matcher_options(const std::string& method, const StereoEvaluationOptions& options,
                              stereo::ReconstructionOptions* out) {
-  if (method != "elas" && method != "elas-middlebury" && method != "sgbm") {
+  // "elas-middlebury" is ELAS with the other preset, so both ELAS sets run side by side.
+  const bool middlebury = method == "elas-middlebury";
+  if (core::Status s = stereo::parse_matcher_method(middlebury ? "elas" : method, &out->matcher.method); !s) {
     return core::Status::error("unknown method '" + method + "' (elas, elas-middlebury, sgbm)");
   }
-  out->matcher.method = method == "sgbm" ? stereo::MatcherMethod::kSgbm : stereo::MatcherMethod::kElas;
-  out->matcher.preset = method == "elas-middlebury" ? "middlebury" : "robotics";
+  out->matcher.preset = middlebury ? "middlebury" : "robotics";
   out->matcher.disp_min = options.disp_min;
   out->matcher.disp_max = options.disp_max;
   out->matcher.threads = options.threads;

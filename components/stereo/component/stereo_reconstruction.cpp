@@ -18,10 +18,6 @@ namespace {
 
 using Q = core::QosProfile;
 
-MatcherMethod method_from(const std::string& name) {
-  return name == "sgbm" ? MatcherMethod::kSgbm : MatcherMethod::kElas;
-}
-
 }  // namespace
 
 StereoReconstruction::StereoReconstruction(core::Node& node, const core::Params& params)
@@ -50,7 +46,8 @@ StereoReconstruction::~StereoReconstruction() = default;
 
 void StereoReconstruction::declare_options(const core::Params& params) {
   MatcherOptions& m = options_.matcher;
-  m.method = method_from(params.declare("method", "elas", "Stereo matcher", {"elas", "sgbm"}));
+  // The declared choices admit only names the parser knows.
+  (void)parse_matcher_method(params.declare("method", "elas", "Stereo matcher", {"elas", "sgbm"}), &m.method);
   m.preset = params.declare("preset", "robotics", "ELAS parameter set", {"robotics", "middlebury"});
   m.disp_min = params.declare("disp_min", 0, "Smallest disparity searched, px", core::Range{0, 1024});
   m.disp_max = params.declare("disp_max", 127, "Largest disparity searched, px (127 sees the tissue down to 33 mm at a 5 mm baseline)", core::Range{1, 2048});
@@ -132,7 +129,7 @@ void StereoReconstruction::reconstruct(const cv::Mat& left, const cv::Mat& right
   }
   cloud_pub_->publish(to_point_cloud2(result.cloud, stamp_ns, frame_id_));
   node_.log().info("surface: {} points (rectify {:.1f} ms, {} {:.1f} ms, normals {:.1f} ms)",
-                   result.cloud.points.size(), result.rectify_ms, options_.matcher.method == MatcherMethod::kSgbm ? "sgbm" : "elas",
+                   result.cloud.points.size(), result.rectify_ms, matcher_method_name(options_.matcher.method),
                    result.match_ms, result.surface_ms);
   if (!ply_path_.empty()) {
     if (core::Status s = write_ply(ply_path_, result.cloud); !s) node_.log().error("PLY export: {}", s.message());

@@ -103,6 +103,16 @@ core::Status prepare_stereo_pair(const cv::Mat& left, const cv::Mat& right, int 
   return to_gray(right, "right", right_gray);
 }
 
+const char* matcher_method_name(MatcherMethod method) {
+  return method == MatcherMethod::kSgbm ? "sgbm" : "elas";
+}
+
+core::Status parse_matcher_method(const std::string& name, MatcherMethod* method) {
+  if (name != "elas" && name != "sgbm") return core::Status::error("unknown stereo method '" + name + "' (elas or sgbm)");
+  *method = name == "sgbm" ? MatcherMethod::kSgbm : MatcherMethod::kElas;
+  return core::Status::ok();
+}
+
 core::Status make_matcher(const MatcherOptions& options, std::unique_ptr<DisparityMatcher>* out) {
   if (out == nullptr) {
     return core::Status::error("make_matcher: out is null");

@@ -27,6 +27,11 @@ class DisparityMatcher {
 
 enum class MatcherMethod { kElas, kSgbm };
 
+/// "elas" or "sgbm", as parameters and the command line spell them.
+const char* matcher_method_name(MatcherMethod method);
+/// The method named "elas" or "sgbm"; an error naming the text otherwise.
+core::Status parse_matcher_method(const std::string& name, MatcherMethod* method);
+
 /// OpenCV's SGBM dynamic-programming variants (cv::StereoSGBM::MODE_*).
 enum class SgbmMode { kSgbm, kHh, kSgbm3Way, kHh4 };
 
