@@ -1,4 +1,5 @@
 add_subdirectory(core)
 add_subdirectory(demo)
+add_subdirectory(marker)
 add_subdirectory(sim)
 add_subdirectory(stereo)

@@ -1,4 +1,4 @@
-#include "endoscan/sim/marker.hpp"
+#include "endoscan/marker/marker.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -9,7 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace endoscan::sim {
+namespace endoscan::marker {
 namespace {
 constexpr double kMmPerM = 1000.0;
 constexpr double kMinDotDiameter_m = 2e-4;
@@ -169,8 +169,8 @@ Marker Marker::load(const std::string& path) {
   return parse(text.str(), path);
 }
 
-std::vector<Vec3> Marker::dot_centres() const {
-  std::vector<Vec3> centres;
+std::vector<Eigen::Vector3d> Marker::dot_centres() const {
+  std::vector<Eigen::Vector3d> centres;
   centres.reserve(config_.dots.size());
   for (const MarkerDot& dot : config_.dots) centres.emplace_back(dot.x_m, dot.y_m, 0.0);
   return centres;
@@ -191,4 +191,4 @@ double Marker::ink(double x_m, double y_m, double footprint_m) const {
   return coverage;
 }
 
-}  // namespace endoscan::sim
+}  // namespace endoscan::marker
