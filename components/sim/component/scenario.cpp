@@ -57,6 +57,10 @@ void declare_devices(const core::Params& p, WorldConfig* world) {
       p.declare("psm.error_seed", 1, "Seed of the arm's calibration error draw", {0.0, 1e9}));
   world->tip_beyond_ee_m = kMm * p.declare("psm.tip_beyond_ee_mm", 4.0,
                                            "Probe tip beyond the end effector along z_E", {0.0, 50.0});
+  // The adapter's printed face is angled back up the probe so that a laparoscope looking down
+  // the instrument sees the dots at 10-40 degrees, not edge-on, over the scan poses.
+  world->instrument.marker_tilt_rad = kDeg * p.declare(
+      "instrument.marker_tilt_deg", 40.0, "Marker face turned toward the camera about x_M", {-60.0, 60.0});
   world->tracker_noise_m = kMm * p.declare("truth.tracker_noise_mm", 0.1,
                                            "Optical tracker noise", {0.0, 5.0});
   world->marker_file = p.declare("marker_file", std::string(ENDOSCAN_SOURCE_DIR) +
