@@ -2,6 +2,7 @@
 # (the tracking, mosaicking and autonomy components join as they land); watch it with
 #   build/bin/endoscan topic hz /stereo/left/image_raw
 #   build/bin/endoscan topic echo /PSM1/operating_state
+#   build/bin/endoscan topic echo /probe/marker_status
 #   build/bin/endoscan topic hz /surface/points   (latched: built once at start, and again
 #                                                  on each /surface/trigger or ScanRequest
 #                                                  with COMMAND_RECONSTRUCT)
@@ -16,3 +17,7 @@ processes:
     components:
       - component: stereo_reconstruction
         params: ../config/stereo/stereo_reconstruction.yaml
+  - name: marker_tracker
+    components:
+      - component: marker_tracker
+        params: ../config/marker/marker_tracker.yaml

@@ -5,7 +5,7 @@ file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(integration_tests ${test_sources})
 find_package(OpenCV REQUIRED COMPONENTS imgcodecs videoio)
 target_link_libraries(integration_tests PRIVATE endoscan_core endoscan_sim opencv_imgcodecs opencv_videoio endoscan_test_support
-  endoscan_stereo_component endoscan_sim_component
+  endoscan_stereo_component endoscan_sim_component endoscan_marker_calibration endoscan_pose_msgs
   GTest::gtest_main endoscan_warnings)
 target_compile_definitions(integration_tests PRIVATE
   ENDOSCAN_EXE="$<TARGET_FILE:endoscan>"
@@ -17,7 +17,10 @@ include(GoogleTest)
 # The transport round trips move 1.2 MB frames over shared memory alone; beside the stereo
 # tests' simulators under ASan they miss their 20 s (they pass in about 1 s alone), so they
 # run by themselves.
-gtest_discover_tests(integration_tests TEST_FILTER "-Transports/*"
+gtest_discover_tests(integration_tests TEST_FILTER "-Transports/*:CalibrateMarkerCli.*"
   PROPERTIES TIMEOUT 90 LABELS integration)
+# The robot calibrations move the simulated arm through two pose sets: minutes, not seconds.
+gtest_discover_tests(integration_tests TEST_FILTER "CalibrateMarkerCli.*"
+  PROPERTIES TIMEOUT 400 LABELS integration)
 gtest_discover_tests(integration_tests TEST_FILTER "Transports/*"
   PROPERTIES TIMEOUT 90 LABELS integration RUN_SERIAL TRUE)

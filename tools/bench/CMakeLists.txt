@@ -44,3 +44,15 @@ if(TARGET endoscan_stereo_matching)
     ENDOSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     ENDOSCAN_OPENCV_DATA_DIR="/usr/share/doc/opencv-doc/examples/data")
 endif()
+
+# Marker tracking (detection + identification + PnP, Lucas-Kanade tracking, stereo
+# refinement) against cv::SimpleBlobDetector, on simulator-rendered 720x576 frames.
+if(TARGET endoscan_marker_tracking)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc features2d calib3d)
+  add_executable(endoscan_bench_marker_tracking bench_marker_tracking.cpp)
+  target_link_libraries(endoscan_bench_marker_tracking PRIVATE endoscan_marker_tracking
+    endoscan_sim endoscan_sim_component opencv_features2d benchmark::benchmark
+    endoscan_warnings)
+  target_compile_definitions(endoscan_bench_marker_tracking PRIVATE
+    ENDOSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

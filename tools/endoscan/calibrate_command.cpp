@@ -121,9 +121,10 @@ bool parse_board(const std::string& text, int* cols, int* rows) {
 }
 
 void add_calibrate_command(CLI::App& app, Action* action) {
-  CLI::App* cmd = app.add_subcommand("calibrate", "Calibrate the cameras (and, later, the robot)");
+  CLI::App* cmd = app.add_subcommand("calibrate", "Calibrate the cameras, the hand-eye transform and the probe tip");
   cmd->require_subcommand(1);
   add_stereo_subcommand(cmd, action);
+  add_calibrate_marker_subcommands(cmd, action);
 }
 
 }  // namespace endoscan::cli

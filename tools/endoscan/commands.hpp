@@ -18,6 +18,8 @@ void add_components_command(CLI::App& app, Action* action);
 void add_topic_command(CLI::App& app, Action* action);
 void add_sim_command(CLI::App& app, Action* action);
 void add_calibrate_command(CLI::App& app, Action* action);
+/// `calibrate hand-eye` and `calibrate probe-tip` (calibrate_marker_command.cpp).
+void add_calibrate_marker_subcommands(CLI::App* calibrate, Action* action);
 /// A chessboard's inner corners as "COLSxROWS" (e.g. 9x6, both at least 2); false if not.
 bool parse_board(const std::string& text, int* cols, int* rows);
 void add_stereo_command(CLI::App& app, Action* action);

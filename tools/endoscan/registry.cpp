@@ -2,6 +2,7 @@
 
 #include "demo/listener.hpp"
 #include "demo/talker.hpp"
+#include "marker_tracker_component.hpp"
 #include "sim_component.hpp"
 #include "stereo_camera_component.hpp"
 #include "stereo_reconstruction.hpp"
@@ -21,6 +22,8 @@ const core::ComponentRegistry& component_registry() {
         "stereo_camera", "stereo laparoscope driver: V4L2 devices, packed video or recordings"));
     components.add(core::make_component_info<stereo::StereoReconstruction>(
         "stereo_reconstruction", "tissue surface with normals from the stereo pair, on request"));
+    components.add(core::make_component_info<marker::MarkerTrackerComponent>(
+        "marker_tracker", "probe pose from the marker on the left image: blobs, Lucas-Kanade, EPnP"));
     return components;
   }();
   return registry;

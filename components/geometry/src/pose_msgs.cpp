@@ -54,8 +54,10 @@ geometry_msgs::msg::PoseWithCovarianceStamped to_pose_with_covariance_stamped(
   msg.header().frame_id(frame_id);
   msg.pose().pose(to_pose_msg(pose));
   std::array<double, 36> values{};
-  for (int r = 0; r < 6; ++r) {
-    for (int c = 0; c < 6; ++c) values[static_cast<std::size_t>(6 * r + c)] = covariance(r, c);
+  for (std::size_t r = 0; r < 6; ++r) {
+    for (std::size_t c = 0; c < 6; ++c) {
+      values[6 * r + c] = covariance(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c));
+    }
   }
   msg.pose().covariance(values);
   return msg;

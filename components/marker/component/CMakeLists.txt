@@ -1,0 +1,7 @@
+# The marker_tracker component: a thin DDS shell around MarkerTracker.
+add_library(endoscan_marker_component STATIC marker_tracker_component.cpp)
+target_include_directories(endoscan_marker_component PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(endoscan_marker_component
+  PUBLIC endoscan_marker_tracking endoscan_marker_calibration endoscan_pose_msgs endoscan_stereo_msgs endoscan_core
+  PRIVATE endoscan_warnings)
+target_compile_definitions(endoscan_marker_component PRIVATE ENDOSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
