@@ -3,6 +3,7 @@
 #   build/bin/endoscan topic hz /stereo/left/image_raw
 #   build/bin/endoscan topic echo /PSM1/operating_state
 #   build/bin/endoscan topic echo /probe/marker_status
+#   build/bin/endoscan topic hz /pcle/image             (80 Hz, from the sim's frame server)
 #   build/bin/endoscan topic hz /surface/points   (latched: built once at start, and again
 #                                                  on each /surface/trigger or ScanRequest
 #                                                  with COMMAND_RECONSTRUCT)
@@ -21,3 +22,7 @@ processes:
     components:
       - component: marker_tracker
         params: ../config/marker/marker_tracker.yaml
+  - name: pcle_bridge
+    components:
+      - component: pcle_bridge
+        params: ../config/pcle/pcle_bridge.yaml

@@ -7,7 +7,7 @@ file(GLOB sim_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 
 add_library(endoscan_sim STATIC ${sim_sources})
 target_include_directories(endoscan_sim PUBLIC include)
-target_link_libraries(endoscan_sim PUBLIC endoscan_marker_model Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads
+target_link_libraries(endoscan_sim PUBLIC endoscan_marker_model endoscan_pcle_protocol Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads
   PRIVATE endoscan_warnings)
 target_include_directories(endoscan_sim SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 find_package(yaml-cpp REQUIRED)

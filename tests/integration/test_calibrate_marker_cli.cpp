@@ -127,10 +127,10 @@ TEST_F(CalibrateMarkerCli, HandEyeThenProbeTipPredictTheSimsTruth) {
 }
 
 TEST_F(CalibrateMarkerCli, WithoutAnArmItSaysWhatToStart) {
-  ChildProcess hand_eye({ENDOSCAN_EXE, "calibrate", "hand-eye", "--out", dir_ + "/h.yaml"},
+  ChildProcess hand_eye({ENDOSCAN_EXE, "calibrate", "hand-eye", "--out", dir_ + "/h.yaml", "--connect-timeout-s", "3"},
                         {{"ROS_DOMAIN_ID", std::to_string(domain_)}, {"ROS_LOCALHOST_ONLY", "1"}});
-  // connect_timeout_s is 30 s: the message must name what was missing.
-  EXPECT_EQ(hand_eye.wait(60.0), 2) << hand_eye.output();
+  // The message must name what was missing.
+  EXPECT_EQ(hand_eye.wait(30.0), 2) << hand_eye.output();
   EXPECT_NE(hand_eye.output().find("is the sim or the dVRK running?"), std::string::npos) << hand_eye.output();
   EXPECT_FALSE(std::filesystem::exists(dir_ + "/h.yaml"));
 }

@@ -131,7 +131,7 @@ class MarkerTrackerProcess : public ::testing::Test {
     endoscan::marker::ProbeTipCalibration calibration;
     calibration.T_marker_tip = true_marker_tip();
     calibration.created = "test";
-    const std::string path = dir_ + "/probe_tip.yaml";
+    std::string path = dir_ + "/probe_tip.yaml";
     EXPECT_TRUE(endoscan::marker::write_probe_tip_calibration(path, calibration));
     return path;
   }
@@ -185,13 +185,13 @@ TEST_F(MarkerTrackerProcess, BadImagesGiveAStatusNeverAPoseAndTrackingResumes) {
   mono16.width(720);
   mono16.height(576);
   mono16.step(2 * 720);
-  mono16.data(std::vector<std::uint8_t>(2 * 720 * 576, 100));
+  mono16.data(std::vector<std::uint8_t>(std::size_t{2} * 720 * 576, 100));
   sensor_msgs::msg::Image small;
   small.encoding("bgr8");
   small.width(64);
   small.height(48);
   small.step(3 * 64);
-  small.data(std::vector<std::uint8_t>(3 * 64 * 48, 200));
+  small.data(std::vector<std::uint8_t>(std::size_t{3} * 64 * 48, 200));
   for (int i = 0; i < 10 && inbox_.count("bad_image") < 2; ++i) {
     bad_image_->publish(mono16);
     bad_image_->publish(small);

@@ -56,3 +56,14 @@ if(TARGET endoscan_marker_tracking)
   target_compile_definitions(endoscan_bench_marker_tracking PRIVATE
     ENDOSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+
+# pCLE mosaicking: per-frame cost of core removal, registration, blending and the whole
+# Mosaicker, beside a naive integer-pixel matchTemplate of the raw frame (PyFibreBundle-like).
+if(TARGET endoscan_pcle_mosaic)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+  add_executable(endoscan_bench_pcle_mosaic bench_pcle_mosaic.cpp)
+  target_link_libraries(endoscan_bench_pcle_mosaic PRIVATE endoscan_pcle_mosaic endoscan_sim
+    opencv_imgcodecs benchmark::benchmark endoscan_warnings)
+  target_compile_definitions(endoscan_bench_pcle_mosaic PRIVATE
+    ENDOSCAN_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+endif()

@@ -107,7 +107,7 @@ marker::MarkerTracker make_tracker(bool use_stereo) {
 void BM_FirstFrame(benchmark::State& state) {
   marker::MarkerTracker tracker = make_tracker(false);
   long i = 0, valid = 0;
-  for (auto _ : state) {
+  while (state.KeepRunning()) {
     tracker.reset();
     const marker::MarkerObservation obs = tracker.track(fixture().frames[Fixture::step(i++)].left_bgr, cv::Mat());
     valid += obs.pose_valid() ? 1 : 0;
@@ -121,7 +121,7 @@ void tracking(benchmark::State& state, bool use_stereo) {
   long i = 0, tracked = 0;
   const auto& frames = fixture().frames;
   (void)tracker.track(frames[0].left_bgr, frames[0].right_bgr);
-  for (auto _ : state) {
+  while (state.KeepRunning()) {
     const sim::StereoFrame& frame = frames[Fixture::step(++i)];
     const marker::MarkerObservation obs = tracker.track(frame.left_bgr, frame.right_bgr);
     tracked += obs.status == marker::TrackStatus::kTracking ? 1 : 0;
@@ -144,7 +144,7 @@ void BM_StereoRefinement(benchmark::State& state) {
   cv::Mat right_grey;
   cv::cvtColor(f.frames[0].right_bgr, right_grey, cv::COLOR_BGR2GRAY);
   std::string why;
-  for (auto _ : state) {
+  while (state.KeepRunning()) {
     marker::PoseEstimate estimate = mono.estimate;
     benchmark::DoNotOptimize(refiner.refine(right_grey, &estimate, &why));
   }
@@ -201,7 +201,7 @@ void BM_SimpleBlobDetectorFirstFrame(benchmark::State& state) {
   const marker::PatternIdentifier identifier(f.marker, f.calibration.left.K);
   const marker::PoseEstimator pose(f.marker, f.calibration.left);
   long i = 0, valid = 0;
-  for (auto _ : state) {
+  while (state.KeepRunning()) {
     valid += simple_blob_pipeline(f.frames[Fixture::step(i++)].left_bgr, *detector, identifier,
                                   pose).ok() ? 1 : 0;
   }
@@ -214,7 +214,7 @@ void BM_Detect(benchmark::State& state) {
   cv::Mat grey;
   cv::cvtColor(fixture().frames[0].left_bgr, grey, cv::COLOR_BGR2GRAY);
   std::vector<marker::DotBlob> blobs;
-  for (auto _ : state) benchmark::DoNotOptimize(detector.detect(grey, &blobs));
+  while (state.KeepRunning()) benchmark::DoNotOptimize(detector.detect(grey, &blobs));
   state.counters["blobs"] = static_cast<double>(blobs.size());
 }
 BENCHMARK(BM_Detect)->Unit(benchmark::kMillisecond);
@@ -224,7 +224,7 @@ void BM_SimpleBlobDetector(benchmark::State& state) {
   cv::Mat grey;
   cv::cvtColor(fixture().frames[0].left_bgr, grey, cv::COLOR_BGR2GRAY);
   std::vector<cv::KeyPoint> keypoints;
-  for (auto _ : state) detector->detect(grey, keypoints);
+  while (state.KeepRunning()) detector->detect(grey, keypoints);
   state.counters["blobs"] = static_cast<double>(keypoints.size());
 }
 BENCHMARK(BM_SimpleBlobDetector)->Unit(benchmark::kMillisecond);

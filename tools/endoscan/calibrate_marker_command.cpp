@@ -41,6 +41,8 @@ void add_common_options(CLI::App* cmd, MarkerCalibrationOptions* o) {
   cmd->add_option("--seed", o->poses.seed, "Seed of the pose set");
   cmd->add_option("--samples", o->session.samples_per_pose, "Marker poses averaged at each pose")->check(CLI::Range(1, 100));
   cmd->add_option("--settle-s", o->session.settle_s, "Wait after each move before sampling")->check(CLI::Range(0.0, 10.0));
+  cmd->add_option("--connect-timeout-s", o->session.connect_timeout_s, "Wait this long for the arm to appear and home")
+      ->check(CLI::Range(1.0, 600.0));
 }
 
 /// Visits every pose of `targets`, sampling the marker at each; unreachable or unseen poses

@@ -3,6 +3,7 @@
 #include "demo/listener.hpp"
 #include "demo/talker.hpp"
 #include "marker_tracker_component.hpp"
+#include "pcle_bridge_component.hpp"
 #include "sim_component.hpp"
 #include "stereo_camera_component.hpp"
 #include "stereo_reconstruction.hpp"
@@ -24,6 +25,8 @@ const core::ComponentRegistry& component_registry() {
         "stereo_reconstruction", "tissue surface with normals from the stereo pair, on request"));
     components.add(core::make_component_info<marker::MarkerTrackerComponent>(
         "marker_tracker", "probe pose from the marker on the left image: blobs, Lucas-Kanade, EPnP"));
+    components.add(core::make_component_info<pcle::PcleBridgeComponent>(
+        "pcle_bridge", "endomicroscope frame server (TCP) -> /pcle/image, reconnecting with backoff"));
     return components;
   }();
   return registry;

@@ -168,7 +168,8 @@ void SimComponent::tick(std::uint64_t tick_index) {
     publish_truth();
   }
   if (due(rates_.tf_hz, tick_index)) publish_tf();
-  if (due(rates_.pcle_hz, tick_index)) publish_pcle(tick_index);
+  // The frame server's contract: sequence +1 per frame (gaps mean frames dropped for a slow client).
+  if (due(rates_.pcle_hz, tick_index)) publish_pcle(pcle_frames_++);
   if (due(rates_.camera_hz, tick_index)) publish_stereo();
 }
 

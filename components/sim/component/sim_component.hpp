@@ -59,6 +59,7 @@ class SimComponent : public core::Component {
   std::deque<std::function<void(World&)>> commands_;
   std::int64_t start_time_ns_ = 0;
   std::int64_t sim_time_ns_ = 0;
+  std::uint64_t pcle_frames_ = 0;  ///< frames served, the frame protocol's sequence
   Pose last_tip_camera_ = Pose::Identity();
   Pose tip_at_last_camera_frame_ = Pose::Identity();
   std::mt19937 tracker_random_{7};

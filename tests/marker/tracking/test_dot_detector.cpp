@@ -89,6 +89,8 @@ TEST(DotDetector, FindsEveryDotWithAnUnbiasedCentre) {
                 0.08);
     EXPECT_NEAR(b->ellipse_fill, 1.0, 0.12);
     EXPECT_NEAR(b->plate_grey, 220.0, 6.0);
+    EXPECT_GT(b->mean_contrast_grey, 120.0);  // ink 205 below the plate, edges pull it down
+    EXPECT_LE(b->mean_contrast_grey, b->contrast_grey);
   }
 }
 

@@ -222,6 +222,7 @@ TEST(PatternIdentifier, MirroredOrRandomBlobsAreNotThePattern) {
   std::uniform_real_distribution<double> u(250.0, 450.0), v(200.0, 360.0);
   for (int trial = 0; trial < 20; ++trial) {
     std::vector<cv::Point2d> points;
+    points.reserve(14);
     for (int k = 0; k < 14; ++k) points.emplace_back(u(random), v(random));
     const std::vector<double> ink(points.size(), 180.0);
     EXPECT_FALSE(identifier.identify(points, ink).identified()) << "trial " << trial;

@@ -94,6 +94,28 @@ TEST(PoseEstimator, ExactProjectionsGiveTheExactPose) {
   }
 }
 
+TEST(PoseEstimator, WorksWithoutDistortionCoefficients) {
+  stereo::CameraCalibration pinhole = camera();
+  pinhole.D.clear();
+  const PoseEstimator estimator(marker(), pinhole);
+  const Eigen::Isometry3d truth = view(0.07, 0.4);
+  cv::Matx33d R;
+  cv::eigen2cv(Eigen::Matrix3d(truth.linear()), R);
+  cv::Vec3d rvec;
+  cv::Rodrigues(R, rvec);
+  std::vector<cv::Point3d> object;
+  for (const MarkerDot& dot : marker().dots()) object.emplace_back(dot.x_m, dot.y_m, 0.0);
+  std::vector<cv::Point2d> image;
+  const cv::Vec3d tvec(truth.translation().x(), truth.translation().y(), truth.translation().z());
+  cv::projectPoints(object, rvec, tvec, pinhole.K, cv::noArray(), image);
+  std::vector<int> index(object.size());
+  std::iota(index.begin(), index.end(), 0);
+  const PoseResult r =
+      estimator.estimate(index, std::vector<cv::Point2f>(image.begin(), image.end()), nullptr);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_LT(translation_mm(r, truth), 1e-3);
+}
+
 /// Log of a rotation (axis * angle).
 Eigen::Vector3d log_rotation(const Eigen::Matrix3d& R) {
   const Eigen::AngleAxisd aa(R);

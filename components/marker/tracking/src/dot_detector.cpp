@@ -188,22 +188,17 @@ double DotDetector::plate_level(const cv::Mat& window, const cv::Mat& labels, in
 
 bool DotDetector::measure(const cv::Mat& grey, const cv::Rect& roi, int label,
                           const cv::Rect& box, DotBlob* blob) const {
+  // A window with a ring about a radius wide around the blob: enough plate for its level.
   const int ring = std::max(4, (std::max(box.width, box.height) + 1) / 2);
   const cv::Rect window_rect =
       cv::Rect(box.x - ring, box.y - ring, box.width + 2 * ring, box.height + 2 * ring) &
       cv::Rect(0, 0, grey.cols, grey.rows);
   const cv::Mat window = grey(window_rect);
   const cv::Mat labels = labels_(window_rect);
-  const double plate = plate_level(window, labels, label);
-  double darkest = 0.0;
-  const cv::Mat blob_mask = labels == label;
-  cv::minMaxLoc(window, &darkest, nullptr, nullptr, nullptr, blob_mask);
-  blob->plate_grey = plate;
-  blob->contrast_grey = plate - darkest;
-  if (plate < options_.min_plate_grey || blob->contrast_grey < options_.min_contrast_grey ||
-      blob->contrast_grey < options_.min_contrast_ratio * plate) {
-    return false;
-  }
+  cv::Point darkest;
+  if (!dark_on_plate(window, labels, label, &darkest, blob)) return false;
+  const cv::Mat blob_mask =
+      mid_level_mask(window, labels, label, darkest, blob->plate_grey - 0.5 * blob->contrast_grey);
   blob->ellipse_fill = binary_ellipse_fill(blob_mask);
   if (blob->ellipse_fill < options_.min_ellipse_fill ||
       blob->ellipse_fill > options_.max_ellipse_fill) {
@@ -214,17 +209,40 @@ bool DotDetector::measure(const cv::Mat& grey, const cv::Rect& roi, int label,
   const int grow = 2 * options_.support_margin_px + 1;
   cv::dilate(blob_mask, support, cv::getStructuringElement(cv::MORPH_ELLIPSE, {grow, grow}));
   support.setTo(0, (labels != label) & (labels != 0));
-  const DarknessMoments m = darkness_moments(window, support, plate);
+  const DarknessMoments m = darkness_moments(window, support, blob->plate_grey);
   if (m.mass <= 0.0) return false;
   const Spread spread = m.spread();
   blob->inertia_ratio = spread.minor() / std::max(spread.major(), 1e-12);
   if (blob->inertia_ratio < options_.min_inertia_ratio) return false;
   const cv::Point2d centre = m.centre();
   blob->centre_px = {centre.x + window_rect.x + roi.x, centre.y + window_rect.y + roi.y};
-  blob->ink_area_px = m.mass / plate;
+  blob->ink_area_px = m.mass / blob->plate_grey;
   blob->major_diameter_px = 4.0 * std::sqrt(spread.major());
   blob->minor_diameter_px = 4.0 * std::sqrt(spread.minor());
   return true;
+}
+
+bool DotDetector::dark_on_plate(const cv::Mat& window, const cv::Mat& labels, int label,
+                                cv::Point* darkest_at, DotBlob* blob) const {
+  const double plate = plate_level(window, labels, label);
+  const cv::Mat blob_mask = labels == label;
+  double darkest = 0.0;
+  cv::minMaxLoc(window, &darkest, nullptr, darkest_at, nullptr, blob_mask);
+  blob->plate_grey = plate;
+  blob->contrast_grey = plate - darkest;
+  blob->mean_contrast_grey = plate - cv::mean(window, blob_mask)[0];
+  return plate >= options_.min_plate_grey && blob->contrast_grey >= options_.min_contrast_grey &&
+         blob->contrast_grey >= options_.min_contrast_ratio * plate;
+}
+
+/// The dot as the pixels darker than halfway between plate and ink, connected to its darkest
+/// pixel: its true outline whatever its size and blur (the local-mean threshold that found it
+/// shrinks large dots and swells blurred ones), not entering other blobs.
+cv::Mat DotDetector::mid_level_mask(const cv::Mat& window, const cv::Mat& labels, int label,
+                                    const cv::Point& darkest, double level) {
+  cv::Mat mask = (window < level) & ((labels == label) | (labels == 0));
+  cv::floodFill(mask, darkest, cv::Scalar(128), nullptr, cv::Scalar(0), cv::Scalar(0), 8);
+  return mask == 128;
 }
 
 bool DotDetector::find_near(const cv::Mat& grey, const cv::Point2d& predicted_px,

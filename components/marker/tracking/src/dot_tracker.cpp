@@ -57,6 +57,7 @@ std::vector<TrackedDot> DotTracker::track(const cv::Mat& previous_grey, const cv
   std::vector<TrackedDot> moved;
   if (!previous.empty() && previous_grey.size() == grey.size()) {
     std::vector<cv::Point2f> from;
+    from.reserve(previous.size());
     for (const TrackedDot& dot : previous) from.push_back(dot.pixel);
     std::vector<bool> ok;
     const std::vector<cv::Point2f> to = flow(previous_grey, grey, from, &ok);

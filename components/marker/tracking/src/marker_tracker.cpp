@@ -57,6 +57,17 @@ std::string check_camera(const stereo::CameraCalibration& c, const std::string& 
   return {};
 }
 
+std::string check_extrinsics(const stereo::StereoCalibration& c) {
+  bool finite = true;
+  for (int k = 0; k < 9; ++k) finite = finite && std::isfinite(c.R_right_left.val[k]);
+  for (int k = 0; k < 3; ++k) finite = finite && std::isfinite(c.T_right_left_m[k]);
+  if (!finite) return "calibration.R_right_left/T_right_left_m: must be finite";
+  if (!(cv::norm(c.T_right_left_m) > 0.0)) {
+    return "calibration.T_right_left_m: zero baseline; stereo needs a calibrated pair";
+  }
+  return {};
+}
+
 }  // namespace
 
 /// The pipeline objects (built by init) and the track between frames.
@@ -76,6 +87,7 @@ struct MarkerTracker::Impl {
   bool prepare(const cv::Mat& left, const cv::Mat& right, MarkerObservation* obs);
   bool follow(MarkerObservation* obs, std::vector<TrackedDot>* found);
   void acquire(MarkerObservation* obs);
+  Identification identify(std::vector<DotBlob>* blobs);
   PoseResult solve(const std::vector<TrackedDot>& dots, MarkerObservation* obs);
   void recover_missing(PoseResult* result, MarkerObservation* obs);
   void accept(const PoseResult& result, TrackStatus status, MarkerObservation* obs);
@@ -98,6 +110,7 @@ struct MarkerTracker::Impl {
   std::vector<TrackedDot> dots;  ///< the last good frame's dots (empty: not tracking)
   std::optional<Eigen::Isometry3d> previous_pose;
   int frames_since_good = 1;
+  std::string stereo_note;  ///< why the last solve kept the mono pose, if it did
 };
 
 MarkerTracker::MarkerTracker() = default;
@@ -112,7 +125,8 @@ core::Status MarkerTracker::init(const Marker& marker,
   if (core::Status status = validate_tracker_options(options); !status) return status;
   for (const std::string& error :
        {check_camera(calibration.left, "left"),
-        options.use_stereo ? check_camera(calibration.right, "right") : std::string()}) {
+        options.use_stereo ? check_camera(calibration.right, "right") : std::string(),
+        options.use_stereo ? check_extrinsics(calibration) : std::string()}) {
     if (!error.empty()) return core::Status::error("marker tracker: " + error);
   }
   impl_ = std::make_unique<Impl>(marker, calibration, options);
@@ -193,18 +207,7 @@ bool MarkerTracker::Impl::follow(MarkerObservation* obs, std::vector<TrackedDot>
 void MarkerTracker::Impl::acquire(MarkerObservation* obs) {
   const auto start = Clock::now();
   std::vector<DotBlob> blobs;
-  (void)detector.detect(grey, &blobs);  // grey is mono8 of the right size: cannot fail
-  std::vector<cv::Point2d> centres, ideal;
-  std::vector<double> ink;
-  for (const DotBlob& b : blobs) {
-    centres.push_back(b.centre_px);
-    ink.push_back(b.ink_area_px);
-  }
-  if (!centres.empty()) {
-    cv::undistortPoints(centres, ideal, calibration.left.K, calibration.left.D, cv::noArray(),
-                        calibration.left.K);
-  }
-  const Identification id = identifier.identify(ideal, ink);
+  const Identification id = identify(&blobs);
   obs->detect_ms += elapsed_ms(start);
   if (!id.identified()) {
     obs->status = blobs.empty() ? TrackStatus::kNoMarker : status_of(id.outcome);
@@ -227,6 +230,22 @@ void MarkerTracker::Impl::acquire(MarkerObservation* obs) {
   obs->message = result.message;
 }
 
+Identification MarkerTracker::Impl::identify(std::vector<DotBlob>* blobs) {
+  (void)detector.detect(grey, blobs);  // grey is mono8 of the right size: cannot fail
+  std::vector<cv::Point2d> centres, ideal;
+  std::vector<double> ink;
+  for (const DotBlob& b : *blobs) {
+    centres.push_back(b.centre_px);
+    ink.push_back(b.ink_area_px);
+  }
+  // The identifier works where the plate maps by a homography: undistorted pixels.
+  if (!centres.empty()) {
+    cv::undistortPoints(centres, ideal, calibration.left.K, calibration.left.D, cv::noArray(),
+                        calibration.left.K);
+  }
+  return identifier.identify(ideal, ink);
+}
+
 PoseResult MarkerTracker::Impl::solve(const std::vector<TrackedDot>& found,
                                       MarkerObservation* obs) {
   const auto start = Clock::now();
@@ -238,10 +257,14 @@ PoseResult MarkerTracker::Impl::solve(const std::vector<TrackedDot>& found,
   }
   PoseResult result = pose.estimate(index, pixels, previous(), frames_since_good);
   if (result.ok()) recover_missing(&result, obs);
-  if (result.ok() && options.use_stereo && !right_grey.empty()) {
-    std::string why;
-    obs->dots_right = stereo.refine(right_grey, &result.estimate, &why);
-    obs->used_stereo = obs->dots_right > 0;
+  stereo_note.clear();
+  if (result.ok() && options.use_stereo) {
+    if (right_grey.empty()) {
+      stereo_note = "no right image: mono pose";
+    } else {
+      obs->dots_right = stereo.refine(right_grey, &result.estimate, &stereo_note);
+      obs->used_stereo = obs->dots_right > 0;
+    }
   }
   obs->pnp_ms += elapsed_ms(start);
   return result;
@@ -278,7 +301,9 @@ void MarkerTracker::Impl::accept(const PoseResult& result, TrackStatus status,
   const PoseEstimate& e = result.estimate;
   obs->status = status;
   obs->message = std::string(status == TrackStatus::kTracking ? "tracking " : "reacquired ") +
-                 std::to_string(e.dots_used) + " dots";
+                 std::to_string(e.dots_used) + " dots" +
+                 (obs->used_stereo ? " + " + std::to_string(obs->dots_right) + " right" : "") +
+                 (stereo_note.empty() ? "" : "; " + stereo_note);
   obs->T_camera_marker = e.T_camera_marker;
   obs->covariance = e.covariance;
   obs->dots_used = e.dots_used;

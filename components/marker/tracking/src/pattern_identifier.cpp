@@ -244,8 +244,7 @@ bool PatternIdentifier::refine(const std::vector<cv::Point2d>& points,
       if (!drop_worst(residual_px, &candidate->assignment)) return false;
       continue;
     }
-    std::vector<double> unused;
-    Assignment next = match_to_pose(points, ink, rvec, tvec, &unused);
+    Assignment next = match_to_pose(points, ink, rvec, tvec);
     if (next == candidate->assignment) break;
     candidate->assignment = std::move(next);
   }
@@ -350,13 +349,13 @@ bool PatternIdentifier::facing(const cv::Vec3d& rvec, const cv::Vec3d& tvec) con
 
 PatternIdentifier::Assignment PatternIdentifier::match_to_pose(
     const std::vector<cv::Point2d>& points, const std::vector<double>& ink,
-    const cv::Vec3d& rvec, const cv::Vec3d& tvec, std::vector<double>* residual_px) const {
+    const cv::Vec3d& rvec, const cv::Vec3d& tvec) const {
   cv::Matx33d R;
   cv::Rodrigues(rvec, R);
   const cv::Vec3d kx = K_ * cv::Vec3d(R(0, 0), R(1, 0), R(2, 0));
   const cv::Vec3d ky = K_ * cv::Vec3d(R(0, 1), R(1, 1), R(2, 1));
   Assignment assignment(model_.size(), -1);
-  std::vector<double> distance(model_.size(), 0.0), size_ratio(model_.size(), 0.0);
+  std::vector<double> size_ratio(model_.size(), 0.0);
   for (std::size_t j = 0; j < model_.size(); ++j) {
     const cv::Vec3d a = K_ * (R * cv::Vec3d(model_[j].x, model_[j].y, 0.0) + tvec);
     if (a[2] <= 0.0) continue;
@@ -371,24 +370,32 @@ PatternIdentifier::Assignment PatternIdentifier::match_to_pose(
       if (d > best) continue;
       best = d;
       assignment[j] = static_cast<int>(i);
-      distance[j] = d;
       size_ratio[j] = ink[i] / (model_area_m2_[j] * area_scale);
     }
   }
+  drop_size_outliers(size_ratio, &assignment);
+  return assignment;
+}
+
+/// Unmatches dots whose blob's ink area is off the pattern's median (a small dot on a big
+/// dot's place) and blobs claimed by two dots.
+void PatternIdentifier::drop_size_outliers(const std::vector<double>& size_ratio,
+                                           Assignment* assignment) const {
   std::vector<double> ratios;
-  for (std::size_t j = 0; j < model_.size(); ++j) {
-    if (assignment[j] >= 0) ratios.push_back(size_ratio[j]);
+  for (std::size_t j = 0; j < assignment->size(); ++j) {
+    if ((*assignment)[j] >= 0) ratios.push_back(size_ratio[j]);
   }
-  const double reference = ratios.empty() ? 1.0 : median(ratios);
-  Assignment kept = assignment;
-  for (std::size_t j = 0; j < model_.size(); ++j) {
-    if (assignment[j] < 0) continue;
+  if (ratios.empty()) return;
+  const double reference = median(ratios);
+  const Assignment before = *assignment;
+  for (std::size_t j = 0; j < before.size(); ++j) {
+    if (before[j] < 0) continue;
     const double r = size_ratio[j] / reference;
-    const bool duplicate = std::count(assignment.begin(), assignment.end(), assignment[j]) > 1;
-    if (duplicate || r > options_.max_size_ratio || r * options_.max_size_ratio < 1.0) kept[j] = -1;
+    const bool duplicate = std::count(before.begin(), before.end(), before[j]) > 1;
+    if (duplicate || r > options_.max_size_ratio || r * options_.max_size_ratio < 1.0) {
+      (*assignment)[j] = -1;
+    }
   }
-  *residual_px = std::move(distance);
-  return kept;
 }
 
 Identification PatternIdentifier::decide(std::vector<Candidate> refined) const {

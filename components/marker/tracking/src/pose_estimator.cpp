@@ -42,7 +42,7 @@ std::string fixed(double value, int digits = 2) {
 
 PoseEstimator::PoseEstimator(const Marker& marker, const stereo::CameraCalibration& camera,
                              const PoseEstimatorOptions& options)
-    : options_(options), K_(camera.K), D_(cv::Mat(camera.D, true).reshape(1, 1)) {
+    : options_(options), K_(camera.K), D_(cv::Mat(camera.D, true)) {
   for (const MarkerDot& dot : marker.dots()) {
     model_.emplace_back(dot.x_m, dot.y_m, 0.0);
     diameter_m_.push_back(dot.diameter_m);
@@ -68,6 +68,7 @@ std::vector<cv::Point2f> PoseEstimator::project(const cv::Vec3d& rvec, const cv:
                                                 const std::vector<int>& model_index,
                                                 std::vector<double>* diameter_px) const {
   std::vector<cv::Point3d> object;
+  object.reserve(model_index.size());
   for (int j : model_index) object.push_back(model_[j]);
   std::vector<cv::Point2d> image;
   if (!object.empty()) cv::projectPoints(object, rvec, tvec, K_, D_, image);

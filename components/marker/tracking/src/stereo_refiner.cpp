@@ -14,6 +14,13 @@ constexpr double kConvergedStep = 1e-10;
 
 double squared_norm(const cv::Mat& residual) { return residual.dot(residual); }
 
+/// projected - observed as a 2N x 1 column (u0, v0, u1, v1, ...).
+cv::Mat residual_of(const std::vector<cv::Point2d>& projected,
+                    const std::vector<cv::Point2d>& observed) {
+  const int rows = 2 * static_cast<int>(projected.size());
+  return cv::Mat(projected, true).reshape(1, rows) - cv::Mat(observed, true).reshape(1, rows);
+}
+
 /// Largest per-dot residual (px) and its index in a 2N x 1 residual.
 std::pair<double, int> worst_dot(const cv::Mat& residual) {
   std::pair<double, int> worst{0.0, -1};
@@ -32,11 +39,12 @@ StereoRefiner::StereoRefiner(const Marker& marker, const stereo::StereoCalibrati
     : options_(options),
       K_left_(calibration.left.K),
       K_right_(calibration.right.K),
-      D_left_(cv::Mat(calibration.left.D, true).reshape(1, 1)),
-      D_right_(cv::Mat(calibration.right.D, true).reshape(1, 1)),
+      D_left_(cv::Mat(calibration.left.D, true)),
+      D_right_(cv::Mat(calibration.right.D, true)),
       T_right_left_m_(calibration.T_right_left_m),
       detector_(detector) {
   cv::Rodrigues(calibration.R_right_left, rvec_right_left_);
+  R_right_left_ = calibration.R_right_left;
   for (const MarkerDot& dot : marker.dots()) {
     model_.emplace_back(dot.x_m, dot.y_m, 0.0);
     diameter_m_.push_back(dot.diameter_m);
@@ -80,23 +88,18 @@ StereoRefiner::Step StereoRefiner::linearise(const Observations& left, const Obs
   std::vector<cv::Point2d> projected;
   cv::Mat jacobian;
   cv::projectPoints(left.object, rvec, tvec, K_left_, D_left_, projected, jacobian);
-  Step step;
-  step.residual = cv::Mat(projected).reshape(1, 2 * static_cast<int>(projected.size())) -
-                  cv::Mat(left.image).reshape(1, 2 * static_cast<int>(left.image.size()));
-  step.jacobian = jacobian.colRange(0, 6).clone();
+  Step step{residual_of(projected, left.image), jacobian.colRange(0, 6).clone()};
   cv::Vec3d rvec_right, tvec_right;
   cv::Mat d_rvec_right;
   right_pose(rvec, tvec, &rvec_right, &tvec_right, &d_rvec_right);
   cv::projectPoints(right.object, rvec_right, tvec_right, K_right_, D_right_, projected, jacobian);
+  // Chain rule through x_right = R_rl x_left + T_rl: d tvec_right / d tvec = R_rl, and
+  // rvec_right depends on rvec alone.
   cv::Mat right_jacobian(jacobian.rows, 6, CV_64F);
-  // d tvec_right / d tvec = R_right_left; rvec_right does not depend on tvec.
-  cv::Matx33d R_right_left;
-  cv::Rodrigues(rvec_right_left_, R_right_left);
   right_jacobian.colRange(0, 3) = jacobian.colRange(0, 3) * d_rvec_right;
-  right_jacobian.colRange(3, 6) = jacobian.colRange(3, 6) * cv::Mat(R_right_left);
+  right_jacobian.colRange(3, 6) = jacobian.colRange(3, 6) * cv::Mat(R_right_left_);
   step.jacobian.push_back(right_jacobian);
-  step.residual.push_back(cv::Mat(cv::Mat(projected).reshape(1, 2 * static_cast<int>(projected.size())) -
-                                  cv::Mat(right.image).reshape(1, 2 * static_cast<int>(right.image.size()))));
+  step.residual.push_back(residual_of(projected, right.image));
   return step;
 }
 
@@ -138,30 +141,11 @@ int StereoRefiner::refine(const cv::Mat& right_grey, PoseEstimate* pose, std::st
   }
   Observations right = find_right_dots(right_grey, *pose);
   cv::Vec3d rvec = pose->rvec, tvec = pose->tvec;
-  for (int attempt = 0; attempt < 2; ++attempt) {
-    if (static_cast<int>(right.object.size()) < options_.min_right_dots) {
-      *message = "stereo: " + std::to_string(right.object.size()) + " dots found in the right "
-                 "image, need " + std::to_string(options_.min_right_dots) + "; mono pose kept";
-      return 0;
-    }
-    rvec = pose->rvec;
-    tvec = pose->tvec;
-    if (!optimise(left, right, &rvec, &tvec)) return 0;
-    const cv::Mat residual = linearise(left, right, rvec, tvec).residual;
-    const auto [worst_px, worst] = worst_dot(residual);
-    if (worst_px <= options_.max_dot_residual_px) break;
-    const int right_index = worst - static_cast<int>(left.object.size());
-    if (attempt == 1 || right_index < 0) {
-      *message = "stereo: a dot misses its reprojection by " + std::to_string(worst_px) +
-                 " px; mono pose kept";
-      return 0;
-    }
-    right.object.erase(right.object.begin() + right_index);
-    right.image.erase(right.image.begin() + right_index);
-  }
+  if (!fit_dropping_outlier(left, &right, &rvec, &tvec, message)) return 0;
   const Step step = linearise(left, right, rvec, tvec);
   const double n = static_cast<double>(left.object.size() + right.object.size());
-  const double rms = std::sqrt(squared_norm(step.residual) / n);
+  const double ssr = squared_norm(step.residual);
+  const double rms = std::sqrt(ssr / n);
   if (rms > options_.max_rms_px) {
     *message = "stereo: joint RMS " + std::to_string(rms) + " px; mono pose kept";
     return 0;
@@ -171,9 +155,36 @@ int StereoRefiner::refine(const cv::Mat& right_grey, PoseEstimate* pose, std::st
   pose->tvec = tvec;
   pose->T_camera_marker = PoseEstimator::to_isometry(rvec, tvec);
   pose->rms_px = rms;
-  pose->covariance = PoseEstimator::ros_covariance(
-      step.jacobian, rvec, std::max(squared_norm(step.residual) / std::max(1.0, 2.0 * n - 6.0), floor2));
+  pose->covariance = PoseEstimator::ros_covariance(step.jacobian, rvec,
+                                                   std::max(ssr / std::max(1.0, 2.0 * n - 6.0), floor2));
   return static_cast<int>(right.object.size());
+}
+
+bool StereoRefiner::fit_dropping_outlier(const Observations& left, Observations* right,
+                                         cv::Vec3d* rvec, cv::Vec3d* tvec,
+                                         std::string* message) const {
+  const cv::Vec3d rvec_mono = *rvec, tvec_mono = *tvec;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    if (static_cast<int>(right->object.size()) < options_.min_right_dots) {
+      *message = "stereo: " + std::to_string(right->object.size()) +
+                 " dots found in the right image, need " +
+                 std::to_string(options_.min_right_dots) + "; mono pose kept";
+      return false;
+    }
+    *rvec = rvec_mono;
+    *tvec = tvec_mono;
+    if (!optimise(left, *right, rvec, tvec)) return false;
+    const auto [worst_px, worst] = worst_dot(linearise(left, *right, *rvec, *tvec).residual);
+    if (worst_px <= options_.max_dot_residual_px) return true;
+    // One right dot may be a wrong blob; a left dot off by this much means the views disagree.
+    const int right_index = worst - static_cast<int>(left.object.size());
+    if (attempt == 1 || right_index < 0) break;
+    right->object.erase(right->object.begin() + right_index);
+    right->image.erase(right->image.begin() + right_index);
+  }
+  *message = "stereo: the two views disagree by more than " +
+             std::to_string(options_.max_dot_residual_px) + " px; mono pose kept";
+  return false;
 }
 
 }  // namespace endoscan::marker

@@ -11,21 +11,22 @@
 
 namespace endoscan::marker {
 
-/// Detection thresholds. Defaults suit the 10 x 8 mm KeyDot plate at 40-120 mm from a
-/// 720x576 laparoscope (dots 7-35 px across): a 41 px local-mean window (wider than the largest
-/// dot, so a dot pulls the mean down by at most a third of its contrast), a pixel counts as
-/// dark 12 grey levels below that mean, and a blob must be at least 40 grey levels and half
-/// the plate's brightness darker than the plate around it (ink on white is ~90%; the texture
-/// of tissue rarely reaches 50%).
+/// Detection thresholds. Defaults suit the 10 x 8 mm KeyDot plate at 35-120 mm from a
+/// 720x576 laparoscope (dots 7-40 px across): a 51 px local-mean window (wider than the largest
+/// dot, so a dot pulls the mean down by at most about half its contrast), a pixel counts as
+/// dark 12 grey levels below that mean, and a blob must be at least 40 grey levels and 70% of
+/// the plate's brightness darker than the plate around it (printed ink is ~95%, also when
+/// blurred or smeared by up to its own size; dark spots in tissue texture stay well below),
+/// and seen no more than 70 degrees from face-on.
 struct DotDetectorOptions {
-  int block_size_px = 41;                ///< local-mean window (odd, >= 3)
+  int block_size_px = 51;                ///< local-mean window (odd, >= 3)
   double threshold_offset_grey = 12.0;   ///< dark = this far below the local mean
   int min_area_px = 10;                  ///< binary blob area bounds
   int max_area_px = 3000;
   double min_contrast_grey = 40.0;       ///< plate level - darkest pixel of the blob
   double min_contrast_ratio = 0.7;       ///< contrast / plate level
   double min_plate_grey = 60.0;          ///< the surround must be this bright
-  double min_inertia_ratio = 0.2;        ///< minor / major second moment (0.41 at 50 deg tilt)
+  double min_inertia_ratio = 0.12;       ///< minor / major second moment: cos^2(tilt), 70 deg
   double min_ellipse_fill = 0.75;        ///< binary area / area of its moment ellipse
   double max_ellipse_fill = 1.25;
   int support_margin_px = 2;             ///< edge pixels beyond the binary blob that count
@@ -39,12 +40,13 @@ struct DotDetectorOptions {
 struct DotBlob {
   cv::Point2d centre_px{0.0, 0.0};
   double ink_area_px = 0.0;
-  int area_px = 0;                 ///< binary (thresholded) area
+  int area_px = 0;                 ///< area of the local-mean threshold's blob
   double major_diameter_px = 0.0;  ///< 4 sqrt(largest eigenvalue of the darkness covariance)
   double minor_diameter_px = 0.0;
   double inertia_ratio = 0.0;      ///< minor / major eigenvalue, 1 for a circle
-  double ellipse_fill = 0.0;       ///< 1 for a filled ellipse
+  double ellipse_fill = 0.0;       ///< 1 for a filled ellipse (of the mid-level outline)
   double contrast_grey = 0.0;      ///< plate level - darkest pixel
+  double mean_contrast_grey = 0.0; ///< plate level - mean grey over the binary blob
   double plate_grey = 0.0;         ///< brightness of the plate around the blob
 };
 
@@ -80,6 +82,10 @@ class DotDetector {
                    std::vector<DotBlob>* blobs);
   bool measure(const cv::Mat& grey, const cv::Rect& roi, int label, const cv::Rect& box,
                DotBlob* blob) const;
+  bool dark_on_plate(const cv::Mat& window, const cv::Mat& labels, int label,
+                     cv::Point* darkest_at, DotBlob* blob) const;
+  static cv::Mat mid_level_mask(const cv::Mat& window, const cv::Mat& labels, int label,
+                                const cv::Point& darkest, double level);
   double plate_level(const cv::Mat& window, const cv::Mat& labels, int label) const;
 
   DotDetectorOptions options_;

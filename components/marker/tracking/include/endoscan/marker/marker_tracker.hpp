@@ -24,9 +24,13 @@ namespace endoscan::marker {
 /// Everything the tracker can be told; each step's struct documents its defaults. Here:
 /// full identification again when fewer than 6 dots survive tracking, the track kept across
 /// up to 5 failed frames (0.2 s at 25 Hz; Lucas-Kanade then starts from the last good frame),
-/// dots that come back into view searched within 2.5 px of their projection, and mono
-/// poses: on the simulated laparoscope the stereo refinement changed the mean error by less
-/// than its spread at 0.4 ms extra (see components/marker/tracking/README.md).
+/// dots that come back into view searched within 2.5 px of their projection, and mono poses.
+/// Stereo, measured on simulated renders with an exact calibration (mean error against the
+/// truth; tests/marker/tracking StereoVersusMono, tools/bench/bench_marker_tracking): 36 still
+/// poses at 55-90 mm 0.0129 -> 0.0122 mm, 0.034 -> 0.034 deg (worst 0.17 -> 0.25 deg); 24
+/// swaying frames at 60-75 mm 0.0114 -> 0.0084 mm, 0.026 -> 0.021 deg; for +0.6-0.8 ms a
+/// frame. A few micrometres at best, far below the probe-tip calibration's error, while a real
+/// pair's extrinsic error would enter the joint fit: not worth depending on both images.
 struct TrackerOptions {
   DotDetectorOptions detector;
   PatternIdentifierOptions identifier;

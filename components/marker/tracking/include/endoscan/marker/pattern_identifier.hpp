@@ -14,10 +14,13 @@ namespace endoscan::marker {
 
 /// Search and acceptance settings. Defaults: hypotheses from each blob's 4 nearest blobs
 /// against each dot's 6 nearest dots; a hypothesis' dots must land within 0.3 of the
-/// smallest dot spacing, then within 2 px of a planar pose fitted to them (RMS <= 1 px); ink
-/// areas within a factor 1.6 of the pattern's (the big dots have 2.56 times the area of the
-/// small ones); the marker 20-300 mm away, its face turned at most 70 degrees from the line of
-/// sight. An identification needs 5 dots and must beat every conflicting one by 2 dots.
+/// smallest dot spacing, then within 2 px of a planar pose fitted to them with a residual
+/// sigma of at most 0.5 px (blob centroids are good to ~0.1 px; a misassigned blob bends the
+/// fit far more); ink areas within a factor 1.6 of the pattern's median (the big dots have
+/// 2.56 times the small ones' area); the marker 20-300 mm away, its face turned at most 70
+/// degrees from the line of sight. An identification needs 5 supporting dots and must beat
+/// every conflicting assignment by at least 1 (measured on synthetic views with dots removed
+/// and clutter added: no wrong assignment in 56,000 trials, 93-100% identified).
 struct PatternIdentifierOptions {
   int min_dots = 5;
   int image_neighbours = 4;
@@ -26,19 +29,20 @@ struct PatternIdentifierOptions {
   double inlier_tolerance_px = 2.0;  ///< distance to the fitted pose's projection
   double max_sigma_px = 0.5;         ///< residual sigma of the pose fit (RMS over 2N - 6 dof)
   double max_size_ratio = 1.6;       ///< ink area / predicted, against the pattern's median
-  int ambiguity_margin = 1;
+  int ambiguity_margin = 1;          ///< support the best must have over any conflicting one
   double max_tilt_deg = 70.0;
   double min_distance_m = 0.02;
   double max_distance_m = 0.3;
   int max_candidates = 8;            ///< distinct hypotheses refined by a pose fit
 };
 
-/// Core::Status-like outcome of identify().
+/// What identify() concluded.
 enum class IdentifyOutcome { kIdentified, kNoPattern, kTooFew, kAmbiguous };
 
 /// The answer: correspondences point_index[i] <-> model_index[i] (sorted by model index), the
-/// dots matched by the best conflicting alternative and the fit's RMS in ideal pixels.
-/// score = dots matched - runner_up_dots: how clearly the assignment won.
+/// support of the best conflicting alternative, and the fit's residual sigma in ideal pixels.
+/// Support = dots matched - unmatched blobs lying on the plate the fit implies (a white plate
+/// shows only its own dots); score = support - runner_up_dots: how clearly it won.
 struct Identification {
   IdentifyOutcome outcome = IdentifyOutcome::kNoPattern;
   std::string message;
@@ -55,10 +59,11 @@ struct Identification {
 /// homography: hypotheses pair a blob and two of its neighbours with a dot and two of its
 /// neighbours (oriented as a face seen from the front, never mirrored), giving an affine map
 /// that is checked for plausible scale and ink areas and scored by how many other dots it
-/// lands on. The best distinct hypotheses are refined by fitting a planar pose (IPPE) to
-/// their matches, re-projecting every dot and re-matching, until the matches settle. It
-/// refuses (kAmbiguous) when a conflicting assignment explains nearly as many blobs, and
-/// reports too few dots rather than guess. Immutable after construction; thread-safe.
+/// lands on. The distinct hypotheses that conflict with those already refined are refined by
+/// fitting a planar pose (IPPE) to their matches, dropping the worst match while the fit is
+/// poor, re-projecting every dot and re-matching, until the matches settle. It refuses
+/// (kAmbiguous) when a conflicting assignment, even an implausibly oblique one, is supported
+/// nearly as well, and reports too few dots rather than guess. Immutable; thread-safe.
 class PatternIdentifier {
  public:
   /// `K` is the camera matrix of the ideal pixels the points are given in.
@@ -105,8 +110,8 @@ class PatternIdentifier {
   bool fit_pose(const std::vector<cv::Point2d>& points, const Assignment& assignment,
                 cv::Vec3d* rvec, cv::Vec3d* tvec) const;
   Assignment match_to_pose(const std::vector<cv::Point2d>& points, const std::vector<double>& ink,
-                           const cv::Vec3d& rvec, const cv::Vec3d& tvec,
-                           std::vector<double>* residual_px) const;
+                           const cv::Vec3d& rvec, const cv::Vec3d& tvec) const;
+  void drop_size_outliers(const std::vector<double>& size_ratio, Assignment* assignment) const;
   std::vector<double> residuals(const std::vector<cv::Point2d>& points,
                                 const Assignment& assignment, const cv::Vec3d& rvec,
                                 const cv::Vec3d& tvec) const;

@@ -61,15 +61,17 @@ struct PoseResult {
   bool ok() const { return check == PoseCheck::kOk; }
 };
 
-/// Marker pose from 2D-3D dot correspondences on the raw (distorted) image: EPnP for a start,
-/// Levenberg-Marquardt refinement (cv::solvePnPRefineLM) with the camera's K and D, outlier
-/// dots dropped and the fit repeated. A planar target has two poses that explain the image
-/// about equally when it is small or far (the "flip": the plate tilted one way or the
-/// other); IPPE gives both, each is refined, and the pose is refused unless the chosen one
-/// fits clearly better, is close to the other, or the previous frame's pose decides. Also
-/// refused: high residual, marker behind the camera or facing away, implausible distance,
-/// and, given a previous pose, a jump. The covariance comes from the reprojection Jacobian
-/// (cv::projectPoints) and the residual variance. Immutable; thread-safe.
+/// Marker pose from 2D-3D dot correspondences on the raw (distorted) image: EPnP and both
+/// planar (IPPE) solutions as starts, each refined by Levenberg-Marquardt
+/// (cv::solvePnPRefineLM) with the camera's K and D, the best kept; outlier dots dropped and
+/// the fit repeated. A planar target has two poses that explain the image about equally when
+/// it is small or far (the "flip": the plate tilted one way or the other); the best
+/// rotation-distinct refined solution is that alternative, and the pose is refused unless the
+/// chosen one fits clearly better (chi-square), is within a few degrees of it, or the previous
+/// frame's pose is clearly nearer one of them. Also refused: high residual, marker behind the
+/// camera or facing away, implausible distance, and, given a previous pose, a jump. The
+/// covariance comes from the reprojection Jacobian (cv::projectPoints) and the residual
+/// variance. Immutable; thread-safe.
 class PoseEstimator {
  public:
   PoseEstimator(const Marker& marker, const stereo::CameraCalibration& camera,

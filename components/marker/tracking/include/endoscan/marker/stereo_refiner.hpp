@@ -57,6 +57,8 @@ class StereoRefiner {
                  const cv::Vec3d& tvec) const;
   bool optimise(const Observations& left, const Observations& right, cv::Vec3d* rvec,
                 cv::Vec3d* tvec) const;
+  bool fit_dropping_outlier(const Observations& left, Observations* right, cv::Vec3d* rvec,
+                            cv::Vec3d* tvec, std::string* message) const;
 
   StereoRefinerOptions options_;
   std::vector<cv::Point3d> model_;
@@ -64,6 +66,7 @@ class StereoRefiner {
   cv::Matx33d K_left_, K_right_;
   cv::Mat D_left_, D_right_;
   cv::Vec3d rvec_right_left_;
+  cv::Matx33d R_right_left_;
   cv::Vec3d T_right_left_m_;
   DotDetector detector_;
 };

@@ -1,10 +1,10 @@
-#include "endoscan/sim/frame_protocol.hpp"
+#include "endoscan/pcle/frame_protocol.hpp"
 
 #include <algorithm>
 #include <cstring>
 #include <stdexcept>
 
-namespace endoscan::sim {
+namespace endoscan::pcle {
 namespace {
 
 constexpr std::size_t kCompactThreshold = 1u << 16;
@@ -41,6 +41,18 @@ std::size_t bytes_per_pixel(PixelFormat format) {
     case PixelFormat::mono16: return 2;
   }
   throw std::invalid_argument("bytes_per_pixel: unknown pixel format");
+}
+
+const char* decode_error_name(DecodeError::Kind kind) {
+  switch (kind) {
+    case DecodeError::Kind::bad_magic: return "bad_magic";
+    case DecodeError::Kind::bad_version: return "bad_version";
+    case DecodeError::Kind::bad_format: return "bad_format";
+    case DecodeError::Kind::size_mismatch: return "size_mismatch";
+    case DecodeError::Kind::too_large: return "too_large";
+    case DecodeError::Kind::truncated: return "truncated";
+  }
+  return "unknown";
 }
 
 cv::Mat Frame::image() const {
@@ -288,4 +300,4 @@ void FrameDecoder::compact() {
   read_ = 0;
 }
 
-}  // namespace endoscan::sim
+}  // namespace endoscan::pcle

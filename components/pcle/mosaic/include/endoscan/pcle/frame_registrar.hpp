@@ -1,0 +1,79 @@
+#pragma once
+/// @file frame_registrar.hpp
+/// Translation between two core-removed pCLE frames: zero-mean NCC, coarse to fine, with
+/// sub-pixel refinement and a confidence.
+
+#include <opencv2/core.hpp>
+
+namespace endoscan::pcle {
+
+/// Defaults for 300x300 frames at 80 Hz (probe speeds up to ~3 mm/s, 10 px per frame).
+struct FrameRegistrarOptions {
+  int template_px = 96;         ///< square template; must fit, with the offset, inside the disc
+  int search_px = 24;           ///< search radius around the prediction (searched at half res)
+  int fine_search_px = 2;       ///< full-resolution NCC search around the coarse peak
+  int refine_iterations = 4;    ///< Lucas-Kanade steps after the NCC peak (0: parabola only)
+  double refine_stop_px = 0.005;  ///< stop refining when a step is smaller than this
+  double min_ncc = 0.5;         ///< lower NCC peak: low confidence, frame rejected
+  double min_sharpness = 0.002; ///< peak minus the NCC 2 px away: a flat peak is ambiguous
+  double min_mean_dn = 12.0;    ///< darker frame: out of contact
+  double min_texture_dn = 1.5;  ///< lower sd of the core-removed centre: no texture to track
+  /// Largest |offset| between the two frame centres that still leaves the template inside
+  /// both discs (the template is placed in the middle of the overlap).
+  double max_offset_px = 130.0;
+};
+
+/// A core-removed frame (CV_32F, DN) with its half-resolution copy for the coarse search.
+struct PreparedFrame {
+  cv::Mat full;
+  cv::Mat half;
+};
+
+/// Result of matching one frame against a reference. offset_px: the current frame's pixel p
+/// shows what the reference showed at p + offset_px, so the current frame's centre lies at
+/// the reference's centre + offset_px (x right, y down).
+struct PairMatch {
+  bool found = false;
+  cv::Point2d offset_px;
+  double ncc = 0.0;        ///< zero-mean NCC at the integer peak
+  double sharpness = 0.0;  ///< ncc minus the mean NCC 2 px from the peak
+};
+
+/// Registers a frame against a reference frame (the previous frame, a recent reference or
+/// an earlier keyframe) given a predicted offset. A template from the middle of the overlap
+/// is located by OpenCV's TM_CCOEFF_NORMED (zero-mean NCC) first at half resolution over
+/// +-search_px, then at full resolution over +-fine_search_px; the integer peak is refined
+/// by a 2D parabola and then by inverse-compositional Lucas-Kanade steps with gain and offset
+/// normalisation, which removes the parabola's pixel-locking bias (it would accumulate over
+/// hundreds of frames moving at constant speed). Also judges frames: dark (out of contact)
+/// and textureless frames are rejected before matching. Stateless apart from scratch buffers.
+class FrameRegistrar {
+ public:
+  explicit FrameRegistrar(const FrameRegistrarOptions& options = {});
+
+  /// Builds the half-resolution copy; full must be CV_32FC1.
+  static void prepare(const cv::Mat& full, PreparedFrame& out);
+
+  /// Matches current against reference around predicted_px; search_px < 0 takes the
+  /// options' radius, 0 skips the coarse search (for a good prediction).
+  PairMatch match(const PreparedFrame& current, const PreparedFrame& reference,
+                  cv::Point2d predicted_px, int search_px = -1) const;
+
+  bool confident(const PairMatch& m) const;
+  bool is_dark(const cv::Mat& raw) const;            ///< mean of the raw frame below threshold
+  bool is_textureless(const cv::Mat& core_removed) const;
+
+  const FrameRegistrarOptions& options() const { return options_; }
+
+ private:
+  cv::Point coarse(const PreparedFrame& current, const PreparedFrame& reference,
+                   cv::Point template_tl, cv::Point2d predicted_px, int search_px) const;
+  PairMatch fine(const cv::Mat& current, const cv::Mat& reference, cv::Point template_tl,
+                 cv::Point offset_px) const;
+  cv::Point2d refine(const cv::Mat& templ, const cv::Mat& reference, cv::Point template_tl,
+                     cv::Point2d offset_px) const;
+
+  FrameRegistrarOptions options_;
+};
+
+}  // namespace endoscan::pcle

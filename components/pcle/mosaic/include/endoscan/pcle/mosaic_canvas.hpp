@@ -1,0 +1,58 @@
+#pragma once
+/// @file mosaic_canvas.hpp
+/// The growing, feathered mosaic image.
+
+#include <opencv2/core.hpp>
+
+namespace endoscan::pcle {
+
+/// Canvas geometry and feathering. Defaults: a 300 px frame whose disc (the bundle's image
+/// circle) fills it.
+struct MosaicCanvasOptions {
+  int frame_width_px = 300;
+  int frame_height_px = 300;
+  double fov_um = 240.0;               ///< field of view across frame_width_px
+  double disc_radius_fraction = 0.47;  ///< weights vanish at this fraction of the width
+  /// Weights rise linearly from 0 at the disc radius to 1 this far inside; the default
+  /// (the whole radius) makes a cone, which hides seams best.
+  double feather_fraction = 1.0;
+  int growth_margin_px = 256;          ///< extra room added on a side that overflows
+};
+
+/// The mosaic as a weighted sum and a sum of weights (CV_32F). Each frame is added with a
+/// per-pixel weight that falls to zero toward the disc edge, so a new frame blends into,
+/// and never abruptly overwrites, what earlier frames showed. Frames are placed at
+/// sub-pixel positions (bilinear shift of the frame) relative to the first frame's centre
+/// (x right, y down); the canvas grows with a margin whenever a frame would fall outside,
+/// and origin_px() keeps track of where the first frame's centre lies in it.
+class MosaicCanvas {
+ public:
+  explicit MosaicCanvas(const MosaicCanvasOptions& options = {});
+
+  /// frame: CV_32FC1 (DN) of the configured size; position of its centre in mosaic pixels.
+  /// Returns false (canvas unchanged) on a wrong type or size.
+  bool add(const cv::Mat& frame, cv::Point2d position_px);
+  void clear();
+
+  cv::Mat image() const;           ///< CV_8UC1, 0 where nothing was seen
+  cv::Mat coverage() const;        ///< CV_8UC1, 255 where some frame contributed
+  cv::Point2d origin_px() const { return origin_px_; }  ///< first frame's centre in image()
+  cv::Size size() const { return weight_.size(); }
+  double um_per_px() const { return options_.fov_um / options_.frame_width_px; }
+  int frame_count() const { return frames_; }
+  const cv::Mat& weight_mask() const { return mask_; }  ///< per-frame weights, CV_32F
+
+ private:
+  void build_mask();
+  void ensure_contains(const cv::Rect& roi);  ///< roi in canvas pixels
+
+  MosaicCanvasOptions options_;
+  cv::Mat mask_;
+  cv::Mat sum_;
+  cv::Mat weight_;
+  cv::Mat shifted_;
+  cv::Point2d origin_px_;
+  int frames_ = 0;
+};
+
+}  // namespace endoscan::pcle

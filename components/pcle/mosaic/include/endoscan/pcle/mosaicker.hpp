@@ -1,0 +1,126 @@
+#pragma once
+/// @file mosaicker.hpp
+/// The mosaicking pipeline behind one call per pCLE frame.
+
+#include "endoscan/pcle/core_remover.hpp"
+#include "endoscan/pcle/drift_corrector.hpp"
+#include "endoscan/pcle/frame_registrar.hpp"
+#include "endoscan/pcle/mosaic_canvas.hpp"
+
+#include <endoscan/core/status.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace endoscan::pcle {
+
+/// Why a frame was (not) used.
+enum class MosaicStatus {
+  kOk,             ///< registered and blended
+  kFirstFrame,     ///< started the region at (0, 0)
+  kRelocalised,    ///< found again (after a lost frame) against a keyframe, blended
+  kBadInput,       ///< wrong type or size: nothing changed
+  kDark,           ///< out of contact: position held, mosaic kept
+  kLowTexture,     ///< nothing to register on: position held
+  kLowConfidence,  ///< NCC peak too low or flat: position held, next frame searched wider
+  kJump,           ///< shift beyond max_shift_px: position held, next frame searched wider
+};
+
+const char* to_string(MosaicStatus status);
+
+/// Per-frame result. Positions are of the frame's centre in mosaic pixels (= input pixels),
+/// relative to the region's first frame, x right, y down.
+struct MosaicStep {
+  bool valid = false;
+  MosaicStatus status = MosaicStatus::kBadInput;
+  std::string message;          ///< empty when ok; otherwise what happened and what to do
+  double dx_px = 0.0;           ///< change since the last valid frame
+  double dy_px = 0.0;
+  double x_px = 0.0;            ///< cumulative (held at the last valid value when invalid)
+  double y_px = 0.0;
+  double ncc = 0.0;             ///< zero-mean NCC of the registration (0 when none)
+  bool drift_corrected = false; ///< a loop closure moved the position on this frame
+  std::int64_t stamp_ns = 0;
+  std::int64_t frame_index = 0; ///< frames seen in this region, bad ones included
+};
+
+/// Everything the mosaicker needs; the sub-options keep their own documented defaults.
+struct MosaickerOptions {
+  int frame_width_px = 300;     ///< frames of another size are rejected (kBadInput)
+  int frame_height_px = 300;
+  double fov_um = 240.0;        ///< field of view across the frame width
+  double max_shift_px = 40.0;   ///< larger change from the predicted motion: kJump
+  int lost_search_px = 60;      ///< search radius for the first frame after a lost one
+  /// Each frame is registered against the recent frame whose distance from the predicted
+  /// position is nearest reference_target_px and at least reference_min_px when one is:
+  /// the fixed-pattern residue pulls toward zero shift only within a few px of it, and errors
+  /// add up per hop instead of per frame. reference_max_px bounds the offset (overlap).
+  double reference_min_px = 12.0;
+  double reference_target_px = 30.0;
+  double reference_max_px = 60.0;
+  int history_frames = 32;        ///< recent frames kept as reference candidates
+  double history_step_px = 2.0;   ///< a frame enters the history once this far from the last
+  bool drift_correction = true;
+  CoreRemoverOptions core;
+  FrameRegistrarOptions registrar;
+  MosaicCanvasOptions canvas;   ///< frame size and fov are taken from the fields above
+  DriftCorrectorOptions drift;
+};
+
+/// Facade: core removal, registration against a recent reference frame at a useful
+/// distance (constant-velocity prediction, coarse to fine NCC, sub-pixel refinement), drift correction against old
+/// keyframes and feathered blending, one process() call per frame. Bad frames never touch
+/// the mosaic: wrong type or size returns kBadInput; a dark (out of contact), textureless,
+/// low-confidence or jumping frame returns valid = false and holds the position at the last
+/// valid value. The next frame is then searched over +-lost_search_px around that held
+/// position against the recent frames, and if that fails against the stored keyframes
+/// near it (kRelocalised); until one succeeds the frames stay invalid and the mosaic is kept.
+/// If the probe landed somewhere unrelated, call reset() to start a new region.
+class Mosaicker {
+ public:
+  explicit Mosaicker(const MosaickerOptions& options = {});
+
+  MosaicStep process(const cv::Mat& frame, std::int64_t stamp_ns);
+  void reset();  ///< a new region: empty canvas, position 0, keyframes dropped
+
+  const MosaicCanvas& canvas() const { return canvas_; }
+  cv::Mat canvas_image() const { return canvas_.image(); }
+  cv::Point2d canvas_origin_px() const { return canvas_.origin_px(); }
+  double um_per_px() const { return options_.fov_um / options_.frame_width_px; }
+  cv::Point2d position_px() const { return position_px_; }
+  const MosaickerOptions& options() const { return options_; }
+  std::size_t keyframe_count() const { return drift_.keyframe_count(); }
+
+ private:
+  core::Status check_input(const cv::Mat& frame) const;
+  MosaicStep reject(MosaicStep step, MosaicStatus status, std::string message);
+  MosaicStep start(MosaicStep step);
+  bool register_frame(MosaicStep& step);
+  void accept(MosaicStep& step, cv::Point2d position_px);
+  int choose_reference(cv::Point2d predicted_px) const;
+  void remember(cv::Point2d position_px);
+
+  struct HistoryEntry {
+    PreparedFrame frame;
+    cv::Point2d position_px;
+    bool used = false;
+  };
+
+  MosaickerOptions options_;
+  CoreRemover core_;
+  FrameRegistrar registrar_;
+  MosaicCanvas canvas_;
+  DriftCorrector drift_;
+  cv::Mat core_removed_;
+  PreparedFrame current_;
+  std::vector<HistoryEntry> history_;  ///< ring of recent frames (references)
+  std::size_t next_slot_ = 0;
+  int last_slot_ = -1;
+  cv::Point2d position_px_;    ///< last valid position
+  cv::Point2d velocity_px_;    ///< last incremental shift, for the prediction
+  bool lost_ = false;
+  std::int64_t frame_index_ = 0;
+};
+
+}  // namespace endoscan::pcle

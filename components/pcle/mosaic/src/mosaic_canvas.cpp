@@ -1,0 +1,108 @@
+#include "endoscan/pcle/mosaic_canvas.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace endoscan::pcle {
+
+MosaicCanvas::MosaicCanvas(const MosaicCanvasOptions& options) : options_(options) {
+  options_.frame_width_px = std::max(1, options_.frame_width_px);
+  options_.frame_height_px = std::max(1, options_.frame_height_px);
+  build_mask();
+  clear();
+}
+
+void MosaicCanvas::build_mask() {
+  const int w = options_.frame_width_px;
+  const int h = options_.frame_height_px;
+  const double radius = options_.disc_radius_fraction * w;
+  const double feather = std::max(1.0, options_.feather_fraction * radius);
+  mask_.create(h, w, CV_32F);
+  for (int y = 0; y < h; ++y) {
+    auto* row = mask_.ptr<float>(y);
+    for (int x = 0; x < w; ++x) {
+      const double r = std::hypot(x - (w - 1) / 2.0, y - (h - 1) / 2.0);
+      row[x] = static_cast<float>(std::clamp((radius - r) / feather, 0.0, 1.0));
+    }
+  }
+}
+
+void MosaicCanvas::clear() {
+  sum_.release();
+  weight_.release();
+  origin_px_ = cv::Point2d();
+  frames_ = 0;
+}
+
+bool MosaicCanvas::add(const cv::Mat& frame, cv::Point2d position_px) {
+  if (frame.type() != CV_32FC1 || frame.size() != mask_.size()) {
+    return false;
+  }
+  if (sum_.empty()) {
+    sum_ = cv::Mat::zeros(mask_.size(), CV_32F);
+    weight_ = cv::Mat::zeros(mask_.size(), CV_32F);
+    origin_px_ = cv::Point2d((mask_.cols - 1) / 2.0, (mask_.rows - 1) / 2.0);
+  }
+  // Frame box in canvas pixels; growing moves the origin by whole pixels, so recompute.
+  const auto box_left = [&] { return origin_px_.x + position_px.x - (mask_.cols - 1) / 2.0; };
+  const auto box_top = [&] { return origin_px_.y + position_px.y - (mask_.rows - 1) / 2.0; };
+  ensure_contains(cv::Rect(static_cast<int>(std::floor(box_left())),
+                           static_cast<int>(std::floor(box_top())), mask_.cols, mask_.rows));
+  const double left = box_left();
+  const double top = box_top();
+  const cv::Point whole(static_cast<int>(std::floor(left)), static_cast<int>(std::floor(top)));
+  // Canvas pixel i of the frame's box shows frame coordinate i - fraction.
+  const cv::Matx23d shift(1, 0, -(left - whole.x), 0, 1, -(top - whole.y));
+  cv::warpAffine(frame, shifted_, shift, frame.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                 cv::BORDER_REPLICATE);
+  cv::Mat sum_roi = sum_(cv::Rect(whole, mask_.size()));
+  cv::Mat weight_roi = weight_(cv::Rect(whole, mask_.size()));
+  cv::accumulateProduct(shifted_, mask_, sum_roi);
+  weight_roi += mask_;
+  ++frames_;
+  return true;
+}
+
+void MosaicCanvas::ensure_contains(const cv::Rect& roi) {
+  const cv::Rect canvas(0, 0, sum_.cols, sum_.rows);
+  if ((roi & canvas) == roi) {
+    return;
+  }
+  const int m = std::max(0, options_.growth_margin_px);
+  const int grow_left = roi.x < 0 ? -roi.x + m : 0;
+  const int grow_top = roi.y < 0 ? -roi.y + m : 0;
+  const int grow_right = roi.br().x > canvas.br().x ? roi.br().x - canvas.br().x + m : 0;
+  const int grow_bottom = roi.br().y > canvas.br().y ? roi.br().y - canvas.br().y + m : 0;
+  cv::Mat sum;
+  cv::Mat weight;
+  cv::copyMakeBorder(sum_, sum, grow_top, grow_bottom, grow_left, grow_right,
+                     cv::BORDER_CONSTANT, 0);
+  cv::copyMakeBorder(weight_, weight, grow_top, grow_bottom, grow_left, grow_right,
+                     cv::BORDER_CONSTANT, 0);
+  sum_ = sum;
+  weight_ = weight;
+  origin_px_ += cv::Point2d(grow_left, grow_top);
+}
+
+cv::Mat MosaicCanvas::image() const {
+  cv::Mat out = cv::Mat::zeros(weight_.size(), CV_8UC1);
+  if (sum_.empty()) {
+    return out;
+  }
+  cv::Mat mean;
+  cv::divide(sum_, cv::max(weight_, 1e-6), mean);
+  mean.convertTo(out, CV_8U);
+  out.setTo(0, weight_ <= 1e-3);
+  return out;
+}
+
+cv::Mat MosaicCanvas::coverage() const {
+  if (weight_.empty()) {
+    return {};
+  }
+  return weight_ > 1e-3;
+}
+
+}  // namespace endoscan::pcle

@@ -1,0 +1,219 @@
+#include "endoscan/pcle/mosaicker.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <utility>
+
+namespace endoscan::pcle {
+namespace {
+
+MosaicCanvasOptions canvas_options(const MosaickerOptions& options) {
+  MosaicCanvasOptions c = options.canvas;
+  c.frame_width_px = options.frame_width_px;
+  c.frame_height_px = options.frame_height_px;
+  c.fov_um = options.fov_um;
+  return c;
+}
+
+double norm(cv::Point2d p) { return std::hypot(p.x, p.y); }
+
+}  // namespace
+
+const char* to_string(MosaicStatus status) {
+  switch (status) {
+    case MosaicStatus::kOk: return "ok";
+    case MosaicStatus::kFirstFrame: return "first_frame";
+    case MosaicStatus::kRelocalised: return "relocalised";
+    case MosaicStatus::kBadInput: return "bad_input";
+    case MosaicStatus::kDark: return "dark";
+    case MosaicStatus::kLowTexture: return "low_texture";
+    case MosaicStatus::kLowConfidence: return "low_confidence";
+    case MosaicStatus::kJump: return "jump";
+  }
+  return "unknown";
+}
+
+Mosaicker::Mosaicker(const MosaickerOptions& options)
+    : options_(options),
+      core_(options.core),
+      registrar_(options.registrar),
+      canvas_(canvas_options(options)),
+      drift_(options.drift) {
+  reset();
+}
+
+void Mosaicker::reset() {
+  canvas_.clear();
+  drift_.reset();
+  history_.assign(static_cast<std::size_t>(std::max(2, options_.history_frames)), HistoryEntry{});
+  next_slot_ = 0;
+  last_slot_ = -1;
+  position_px_ = velocity_px_ = cv::Point2d();
+  lost_ = false;
+  frame_index_ = 0;
+}
+
+core::Status Mosaicker::check_input(const cv::Mat& frame) const {
+  if (frame.empty()) {
+    return core::Status::error("empty frame: pass a decoded pCLE image");
+  }
+  if (frame.type() != CV_8UC1) {
+    return core::Status::error("frame type " + cv::typeToString(frame.type()) +
+                               " is not CV_8UC1: convert to 8-bit grey (mono8) first");
+  }
+  if (frame.cols != options_.frame_width_px || frame.rows != options_.frame_height_px) {
+    return core::Status::error(
+        "frame is " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows) +
+        ", expected " + std::to_string(options_.frame_width_px) + "x" +
+        std::to_string(options_.frame_height_px) + ": set frame_width_px/height_px or resize");
+  }
+  return core::Status::ok();
+}
+
+MosaicStep Mosaicker::reject(MosaicStep step, MosaicStatus status, std::string message) {
+  step.valid = false;
+  step.status = status;
+  step.message = std::move(message);
+  if (status != MosaicStatus::kBadInput) {
+    lost_ = true;  // the probe may move arbitrarily until the next good frame
+  }
+  return step;
+}
+
+MosaicStep Mosaicker::process(const cv::Mat& frame, std::int64_t stamp_ns) {
+  MosaicStep step;
+  step.stamp_ns = stamp_ns;
+  step.frame_index = frame_index_++;
+  step.x_px = position_px_.x;
+  step.y_px = position_px_.y;
+  if (const core::Status s = check_input(frame); !s) {
+    return reject(step, MosaicStatus::kBadInput, s.message());
+  }
+  if (registrar_.is_dark(frame)) {
+    return reject(step, MosaicStatus::kDark, "frame is dark (out of contact): position held");
+  }
+  if (const core::Status s = core_.apply(frame, current_.full, true); !s) {
+    return reject(step, MosaicStatus::kBadInput, s.message());
+  }
+  if (registrar_.is_textureless(current_.full)) {
+    return reject(step, MosaicStatus::kLowTexture, "no texture to register: position held");
+  }
+  FrameRegistrar::prepare(current_.full, current_);
+  if (last_slot_ < 0) {
+    return start(step);
+  }
+  register_frame(step);
+  return step;
+}
+
+MosaicStep Mosaicker::start(MosaicStep step) {
+  position_px_ = velocity_px_ = cv::Point2d();
+  lost_ = false;
+  accept(step, cv::Point2d());
+  step.status = MosaicStatus::kFirstFrame;
+  return step;
+}
+
+int Mosaicker::choose_reference(cv::Point2d predicted_px) const {
+  int best = -1;
+  double best_cost = 0.0;
+  for (std::size_t i = 0; i < history_.size(); ++i) {
+    if (!history_[i].used) {
+      continue;
+    }
+    const double d = norm(history_[i].position_px - predicted_px);
+    if (d > options_.reference_max_px) {
+      continue;
+    }
+    // Any frame beyond reference_min_px beats every nearer one; then nearest the target.
+    const double cost = d >= options_.reference_min_px
+                            ? std::abs(d - options_.reference_target_px)
+                            : 1e6 - d;
+    if (best < 0 || cost < best_cost) {
+      best = static_cast<int>(i);
+      best_cost = cost;
+    }
+  }
+  return best;
+}
+
+bool Mosaicker::register_frame(MosaicStep& step) {
+  const cv::Point2d predicted = position_px_ + (lost_ ? cv::Point2d() : velocity_px_);
+  int ref = choose_reference(predicted);
+  if (ref < 0) {
+    ref = last_slot_;
+  }
+  const HistoryEntry& reference = history_[static_cast<std::size_t>(ref)];
+  const PairMatch m = registrar_.match(current_, reference.frame, predicted - reference.position_px,
+                                       lost_ ? options_.lost_search_px : -1);
+  if (!registrar_.confident(m)) {
+    if (lost_ && options_.drift_correction) {
+      const DriftObservation found =
+          drift_.relocalise(registrar_, current_, position_px_, options_.lost_search_px);
+      if (found.matched) {
+        step.ncc = found.ncc;
+        accept(step, found.position_px);
+        step.status = MosaicStatus::kRelocalised;
+        return true;
+      }
+    }
+    step = reject(step, MosaicStatus::kLowConfidence,
+                  "registration not confident (ncc " + std::to_string(m.ncc) +
+                      "): position held, the next frame is searched wider");
+    step.ncc = m.ncc;
+    return false;
+  }
+  const cv::Point2d position = reference.position_px + m.offset_px;
+  if (!lost_ && norm(position - predicted) > options_.max_shift_px) {
+    step = reject(step, MosaicStatus::kJump, "shift beyond max_shift_px: position held");
+    return false;
+  }
+  step.ncc = m.ncc;
+  accept(step, position);
+  return true;
+}
+
+void Mosaicker::accept(MosaicStep& step, cv::Point2d position_px) {
+  cv::Point2d position = position_px;
+  if (options_.drift_correction) {
+    const DriftObservation obs = drift_.observe(registrar_, current_, position, step.frame_index);
+    if (obs.matched) {
+      position += obs.correction_px;
+      for (HistoryEntry& h : history_) {
+        h.position_px += obs.correction_px;  // later offsets build on corrected references
+      }
+      step.drift_corrected = true;
+    }
+  }
+  const cv::Point2d increment = position - position_px_;
+  velocity_px_ = lost_ ? cv::Point2d() : increment;
+  position_px_ = position;
+  canvas_.add(current_.full, position);
+  lost_ = false;
+  step.valid = true;
+  step.status = MosaicStatus::kOk;
+  step.message.clear();
+  step.dx_px = increment.x;
+  step.dy_px = increment.y;
+  step.x_px = position.x;
+  step.y_px = position.y;
+  remember(position);
+}
+
+void Mosaicker::remember(cv::Point2d position_px) {
+  if (last_slot_ >= 0 &&
+      norm(history_[static_cast<std::size_t>(last_slot_)].position_px - position_px) <
+          options_.history_step_px) {
+    return;
+  }
+  // Swap, not copy: the oldest entry's buffers are refilled by the next frame.
+  HistoryEntry& slot = history_[next_slot_];
+  std::swap(current_, slot.frame);
+  slot.position_px = position_px;
+  slot.used = true;
+  last_slot_ = static_cast<int>(next_slot_);
+  next_slot_ = (next_slot_ + 1) % history_.size();
+}
+
+}  // namespace endoscan::pcle

@@ -1,0 +1,5 @@
+file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+add_executable(pcle_bridge_tests ${test_sources})
+target_link_libraries(pcle_bridge_tests PRIVATE endoscan_pcle_bridge GTest::gtest_main endoscan_warnings)
+include(GoogleTest)
+gtest_discover_tests(pcle_bridge_tests PROPERTIES TIMEOUT 60 LABELS pcle)

@@ -1,0 +1,168 @@
+// Bad input and recovery: wrong type or size, dark frames, a sudden jump; the canvas and
+// the position survive all of them.
+#include <endoscan/pcle/mosaicker.hpp>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+
+namespace endoscan::pcle {
+namespace {
+
+/// A smooth random texture (blurred noise) large enough for short paths.
+cv::Mat texture() {
+  static const cv::Mat tex = [] {
+    cv::Mat t(1000, 1000, CV_32F);
+    cv::theRNG().state = 42;
+    cv::randn(t, 0.0, 1.0);
+    cv::GaussianBlur(t, t, cv::Size(), 3.0);
+    cv::normalize(t, t, 40.0, 200.0, cv::NORM_MINMAX);
+    return t;
+  }();
+  return tex;
+}
+
+cv::Mat frame_at(cv::Point2d centre) {
+  const cv::Matx23d m(1, 0, centre.x - 149.5, 0, 1, centre.y - 149.5);
+  cv::Mat f;
+  cv::warpAffine(texture(), f, m, cv::Size(300, 300), cv::INTER_CUBIC | cv::WARP_INVERSE_MAP);
+  cv::Mat out;
+  f.convertTo(out, CV_8U);
+  return out;
+}
+
+TEST(MosaickerBadInput, WrongTypeSizeAndEmptyAreRejected) {
+  Mosaicker m;
+  ASSERT_TRUE(m.process(frame_at({500, 500}), 0).valid);
+  const MosaicStep empty = m.process(cv::Mat(), 1);
+  EXPECT_FALSE(empty.valid);
+  EXPECT_EQ(empty.status, MosaicStatus::kBadInput);
+  EXPECT_FALSE(empty.message.empty());
+  const MosaicStep colour = m.process(cv::Mat(300, 300, CV_8UC3, cv::Scalar::all(90)), 2);
+  EXPECT_EQ(colour.status, MosaicStatus::kBadInput);
+  EXPECT_NE(colour.message.find("CV_8UC1"), std::string::npos);
+  const MosaicStep small = m.process(cv::Mat(200, 300, CV_8UC1, cv::Scalar(90)), 3);
+  EXPECT_EQ(small.status, MosaicStatus::kBadInput);
+  EXPECT_NE(small.message.find("300x300"), std::string::npos);
+  const MosaicStep wide = m.process(cv::Mat(300, 300, CV_16UC1, cv::Scalar(90)), 4);
+  EXPECT_EQ(wide.status, MosaicStatus::kBadInput);
+  EXPECT_EQ(m.canvas().frame_count(), 1);
+  // And the stream continues.
+  const MosaicStep next = m.process(frame_at({503, 501}), 5);
+  EXPECT_TRUE(next.valid);
+  EXPECT_NEAR(next.x_px, 3.0, 0.1);
+  EXPECT_NEAR(next.y_px, 1.0, 0.1);
+}
+
+TEST(MosaickerBadInput, DarkFramesHoldPositionAndKeepTheMosaic) {
+  Mosaicker m;
+  for (int i = 0; i < 10; ++i) {
+    ASSERT_TRUE(m.process(frame_at({400.0 + 2.5 * i, 400.0}), i).valid);
+  }
+  const cv::Mat before = m.canvas_image();
+  for (int i = 10; i < 15; ++i) {
+    const MosaicStep dark = m.process(cv::Mat::zeros(300, 300, CV_8UC1), i);
+    EXPECT_FALSE(dark.valid);
+    EXPECT_EQ(dark.status, MosaicStatus::kDark);
+    EXPECT_NEAR(dark.x_px, 22.5, 0.2);
+  }
+  const cv::Mat after = m.canvas_image();
+  ASSERT_EQ(before.size(), after.size());
+  EXPECT_EQ(cv::countNonZero(before != after), 0);
+  // Back in contact 15 px further on (the probe moved while lifted): found again.
+  const MosaicStep back = m.process(frame_at({437.5, 405.0}), 15);
+  EXPECT_TRUE(back.valid) << back.message;
+  EXPECT_NEAR(back.x_px, 37.5, 0.2);
+  EXPECT_NEAR(back.y_px, 5.0, 0.2);
+}
+
+TEST(MosaickerBadInput, FlatFrameIsLowTexture) {
+  Mosaicker m;
+  const MosaicStep flat = m.process(cv::Mat(300, 300, CV_8UC1, cv::Scalar(120)), 0);
+  EXPECT_FALSE(flat.valid);
+  EXPECT_EQ(flat.status, MosaicStatus::kLowTexture);
+  EXPECT_EQ(m.canvas().frame_count(), 0);
+}
+
+TEST(MosaickerBadInput, UnrelatedJumpIsRejectedWithoutCorruptingTheMosaic) {
+  Mosaicker m;
+  for (int i = 0; i < 10; ++i) {
+    ASSERT_TRUE(m.process(frame_at({300.0 + 2.0 * i, 300.0}), i).valid);
+  }
+  const int blended = m.canvas().frame_count();
+  // Contact lost and regained 300 px away: nothing overlaps, so nothing may be blended.
+  for (int i = 10; i < 13; ++i) {
+    const MosaicStep lost = m.process(frame_at({650.0, 650.0}), i);
+    EXPECT_FALSE(lost.valid);
+    EXPECT_NEAR(lost.x_px, 18.0, 0.2);
+  }
+  EXPECT_EQ(m.canvas().frame_count(), blended);
+  // The probe returns near where it was: tracking resumes.
+  const MosaicStep back = m.process(frame_at({322.0, 303.0}), 13);
+  EXPECT_TRUE(back.valid) << back.message;
+  EXPECT_NEAR(back.x_px, 22.0, 0.2);
+  EXPECT_NEAR(back.y_px, 3.0, 0.2);
+}
+
+TEST(MosaickerBadInput, ResetStartsANewRegion) {
+  Mosaicker m;
+  ASSERT_TRUE(m.process(frame_at({300, 300}), 0).valid);
+  ASSERT_TRUE(m.process(frame_at({304, 300}), 1).valid);
+  m.reset();
+  EXPECT_EQ(m.canvas().frame_count(), 0);
+  const MosaicStep first = m.process(frame_at({700, 700}), 2);
+  EXPECT_EQ(first.status, MosaicStatus::kFirstFrame);
+  EXPECT_DOUBLE_EQ(first.x_px, 0.0);
+}
+
+TEST(MosaicCanvas, GrowsAndKeepsTheOrigin) {
+  MosaicCanvas canvas;
+  cv::Mat f(300, 300, CV_32F, cv::Scalar(100.0F));
+  ASSERT_TRUE(canvas.add(f, {0, 0}));
+  EXPECT_EQ(canvas.size(), cv::Size(300, 300));
+  ASSERT_TRUE(canvas.add(f, {-50.25, 20.5}));
+  EXPECT_GT(canvas.size().width, 350);
+  EXPECT_NEAR(canvas.origin_px().x, 149.5 + 51 + 256, 1e-9);
+  const cv::Mat img = canvas.image();
+  const cv::Point o(static_cast<int>(canvas.origin_px().x), static_cast<int>(canvas.origin_px().y));
+  EXPECT_EQ(img.at<std::uint8_t>(o), 100);
+  EXPECT_FALSE(canvas.add(cv::Mat(10, 10, CV_32F), {0, 0}));
+  EXPECT_FALSE(canvas.add(cv::Mat(300, 300, CV_8U), {0, 0}));
+}
+
+TEST(MosaicCanvas, FeatheringBlendsInsteadOfOverwriting) {
+  MosaicCanvas canvas;
+  ASSERT_TRUE(canvas.add(cv::Mat(300, 300, CV_32F, cv::Scalar(50.0F)), {0, 0}));
+  ASSERT_TRUE(canvas.add(cv::Mat(300, 300, CV_32F, cv::Scalar(150.0F)), {100, 0}));
+  const cv::Mat img = canvas.image();
+  const cv::Point o(static_cast<int>(canvas.origin_px().x), static_cast<int>(canvas.origin_px().y));
+  // Halfway between the centres both weigh the same; at each centre its own frame dominates.
+  EXPECT_NEAR(img.at<std::uint8_t>(o + cv::Point(50, 0)), 100, 2);
+  EXPECT_LT(img.at<std::uint8_t>(o + cv::Point(0, 0)), 80);
+  EXPECT_GT(img.at<std::uint8_t>(o + cv::Point(100, 0)), 120);
+}
+
+TEST(FrameRegistrar, RecoversSubPixelShiftWithoutLockingToIntegers) {
+  FrameRegistrar reg;
+  CoreRemover core({CoreRemovalMethod::kGaussian});
+  cv::Mat a;
+  cv::Mat b;
+  ASSERT_TRUE(core.apply(frame_at({500, 500}), a, false).is_ok());
+  PreparedFrame ref;
+  FrameRegistrar::prepare(a, ref);
+  double worst = 0.0;
+  for (int step = 0; step <= 12; ++step) {
+    const double s = 0.25 * step;
+    ASSERT_TRUE(core.apply(frame_at({500 + s, 500 - 0.5 * s}), b, false).is_ok());
+    PreparedFrame cur;
+    FrameRegistrar::prepare(b, cur);
+    const PairMatch m = reg.match(cur, ref, {0, 0});
+    ASSERT_TRUE(reg.confident(m));
+    worst = std::max({worst, std::abs(m.offset_px.x - s), std::abs(m.offset_px.y + 0.5 * s)});
+  }
+  EXPECT_LT(worst, 0.05);
+}
+
+}  // namespace
+}  // namespace endoscan::pcle

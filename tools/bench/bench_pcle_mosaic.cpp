@@ -1,0 +1,141 @@
+// pCLE mosaicking cost per 300x300 frame on one core: each step (core removal, registration,
+// blending), the whole Mosaicker, and a naive PyFibreBundle-like alternative (integer-pixel
+// matchTemplate of the raw frame's central half against the previous full frame).
+#include <endoscan/pcle/mosaicker.hpp>
+#include <endoscan/sim/fibre_bundle.hpp>
+
+#include <benchmark/benchmark.h>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+namespace {
+
+using endoscan::pcle::CoreRemover;
+using endoscan::pcle::FrameRegistrar;
+using endoscan::pcle::MosaicCanvas;
+using endoscan::pcle::Mosaicker;
+using endoscan::pcle::PreparedFrame;
+
+/// 240 frames along a circle (3 px steps) through the real tissue-paper image (its cores
+/// flat-fielded away), times the simulator's honeycomb, noise sigma 4.
+const std::vector<cv::Mat>& frames() {
+  static const std::vector<cv::Mat> seq = [] {
+    const std::string dir = std::string(ENDOSCAN_SHARED_DIR) + "/data/fibre-bundle/";
+    cv::Mat paper = cv::imread(dir + "tissue_paper.tif", cv::IMREAD_GRAYSCALE);
+    cv::Mat back = cv::imread(dir + "tissue_paper_back.tif", cv::IMREAD_GRAYSCALE);
+    std::vector<cv::Mat> out;
+    cv::Mat texture(960, 1280, CV_32F, cv::Scalar(1.0));
+    if (!paper.empty() && !back.empty()) {
+      paper.convertTo(paper, CV_32F);
+      back.convertTo(back, CV_32F);
+      cv::divide(paper, cv::max(back, 1.0), texture);
+      cv::GaussianBlur(texture, texture, cv::Size(), 1.5);
+      texture /= cv::mean(texture)[0];
+    }
+    const endoscan::sim::FibreBundle bundle;
+    for (int i = 0; i < 240; ++i) {
+      const double a = i * 3.0 / 150.0;
+      const cv::Matx23d m(1, 0, 640 + 150 * std::cos(a) - 149.5, 0, 1, 480 + 150 * std::sin(a) - 149.5);
+      cv::Mat f;
+      cv::warpAffine(texture, f, m, cv::Size(300, 300), cv::INTER_CUBIC | cv::WARP_INVERSE_MAP);
+      f = f.mul(bundle.response(), 120.0);
+      cv::Mat noise(f.size(), CV_32F);
+      cv::randn(noise, 6.0, 4.0);
+      f += noise;
+      cv::Mat f8;
+      f.convertTo(f8, CV_8U);
+      out.push_back(f8);
+    }
+    return out;
+  }();
+  return seq;
+}
+
+void BM_MosaickerFullFrame(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const auto& seq = frames();
+  Mosaicker mosaicker;
+  std::size_t i = 0;
+  while (state.KeepRunning()) {
+    if (i == seq.size()) {
+      state.PauseTiming();
+      mosaicker.reset();
+      i = 0;
+      state.ResumeTiming();
+    }
+    benchmark::DoNotOptimize(mosaicker.process(seq[i], static_cast<std::int64_t>(i)));
+    ++i;
+  }
+}
+BENCHMARK(BM_MosaickerFullFrame)->Unit(benchmark::kMicrosecond)->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+
+void BM_CoreRemoval(benchmark::State& state) {
+  cv::setNumThreads(1);
+  CoreRemover core;
+  cv::Mat out;
+  std::size_t i = 0;
+  while (state.KeepRunning()) {
+    benchmark::DoNotOptimize(core.apply(frames()[i++ % frames().size()], out, true).is_ok());
+  }
+}
+BENCHMARK(BM_CoreRemoval)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+void BM_Registration(benchmark::State& state) {
+  cv::setNumThreads(1);
+  CoreRemover core;
+  FrameRegistrar reg;
+  cv::Mat a;
+  cv::Mat b;
+  (void)core.apply(frames()[0], a, false);
+  (void)core.apply(frames()[10], b, false);
+  PreparedFrame ref;
+  FrameRegistrar::prepare(a, ref);
+  PreparedFrame cur;
+  while (state.KeepRunning()) {
+    FrameRegistrar::prepare(b, cur);
+    benchmark::DoNotOptimize(reg.match(cur, ref, {30.0, 2.0}));
+  }
+}
+BENCHMARK(BM_Registration)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+void BM_Blend(benchmark::State& state) {
+  cv::setNumThreads(1);
+  MosaicCanvas canvas;
+  cv::Mat f;
+  frames()[0].convertTo(f, CV_32F);
+  int i = 0;
+  while (state.KeepRunning()) {
+    benchmark::DoNotOptimize(canvas.add(f, {0.37 * (i % 100), 0.21 * (i % 100)}));
+    ++i;
+  }
+}
+BENCHMARK(BM_Blend)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+// PyFibreBundle-like: no core removal, integer peak, central half template vs full frame.
+void BM_NaiveMatchTemplate(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const auto& seq = frames();
+  std::size_t i = 1;
+  cv::Mat score;
+  while (state.KeepRunning()) {
+    const cv::Mat& prev = seq[(i - 1) % seq.size()];
+    const cv::Mat& cur = seq[i % seq.size()];
+    cv::matchTemplate(prev, cur(cv::Rect(75, 75, 150, 150)), score, cv::TM_CCOEFF_NORMED);
+    cv::Point peak;
+    cv::minMaxLoc(score, nullptr, nullptr, nullptr, &peak);
+    benchmark::DoNotOptimize(peak);
+    ++i;
+  }
+}
+BENCHMARK(BM_NaiveMatchTemplate)->Unit(benchmark::kMicrosecond)->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+
+}  // namespace
+
+BENCHMARK_MAIN();
