@@ -41,6 +41,10 @@ struct Received {
     std::lock_guard<std::mutex> lock(mutex);
     return frames;
   }
+  std::pair<std::uint64_t, std::int64_t> count_and_stamp() {
+    std::lock_guard<std::mutex> lock(mutex);
+    return {frames, last_stamp_ns};
+  }
   void new_run() {
     std::lock_guard<std::mutex> lock(mutex);
     last_stamp_ns = -1;
@@ -89,13 +93,15 @@ class PcleBridge : public ::testing::Test {
     const auto at = output.find(marker);
     return at == std::string::npos ? -1 : std::atoi(output.c_str() + at + marker.size());
   }
-  // Frames per second of wall time over `seconds`.
+  // Frames per second of the sim's own clock (the frames' stamps) over about `seconds` of wall
+  // time: a sim slowed by a loaded machine or a sanitizer serves fewer frames per wall second,
+  // but every one of its 80 a simulated second should still come through the bridge.
   double measure_rate_hz(double seconds) {
-    const std::uint64_t before = received_.count();
-    const auto start = std::chrono::steady_clock::now();
+    const auto [frames_before, stamp_before_ns] = received_.count_and_stamp();
     std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
-    const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    return static_cast<double>(received_.count() - before) / elapsed_s;
+    const auto [frames_after, stamp_after_ns] = received_.count_and_stamp();
+    if (stamp_after_ns <= stamp_before_ns) return 0.0;
+    return static_cast<double>(frames_after - frames_before) / (static_cast<double>(stamp_after_ns - stamp_before_ns) * 1e-9);
   }
   std::string outputs() const { return "--- sim:\n" + sim_->output() + "\n--- bridge:\n" + bridge_->output(); }
 
@@ -111,8 +117,9 @@ class PcleBridge : public ::testing::Test {
 TEST_F(PcleBridge, PublishesTheSimsFramesAtTheSourceRate) {
   ASSERT_TRUE(wait_until([&] { return received_.count() >= 10; }, kStartS)) << outputs();
   const double rate_hz = measure_rate_hz(3.0);
-  EXPECT_GT(rate_hz, 40.0) << outputs();  // 80 Hz nominal; loose for a loaded 2-core machine
-  EXPECT_LT(rate_hz, 100.0);
+  // 80 Hz of sim time; the server may drop frames for a client that a loaded machine slows.
+  EXPECT_GT(rate_hz, 60.0) << outputs();
+  EXPECT_LT(rate_hz, 81.0);
   std::lock_guard<std::mutex> lock(received_.mutex);
   EXPECT_EQ(received_.bad_format, 0U) << "not mono8 300x300 with frame_id pcle";
   EXPECT_EQ(received_.stamp_regressions, 0U) << "stamps must increase";
