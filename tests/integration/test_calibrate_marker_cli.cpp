@@ -7,6 +7,7 @@
 #include "endoscan/core/params.hpp"
 #include "endoscan/geometry/pose_msgs.hpp"
 #include "endoscan/marker/calibration_yaml.hpp"
+#include "endoscan/marker/pose_errors.hpp"
 #include "endoscan/marker/hand_eye.hpp"
 #include "endoscan/sim/world.hpp"
 #include "scenario.hpp"
@@ -40,9 +41,7 @@ Isometry3d true_marker_tip() {
   return endoscan::sim::Instrument(config.instrument, endoscan::sim::Marker::load(config.marker_file)).T_M_D();
 }
 
-double angle_deg(const Isometry3d& a, const Isometry3d& b) {
-  return Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle() * 180.0 / M_PI;
-}
+using endoscan::marker::rotation_error_deg;
 
 /// The arm's measured_cp and the sim's true marker pose, as they arrive.
 struct Latest {
@@ -109,7 +108,7 @@ TEST_F(CalibrateMarkerCli, HandEyeThenProbeTipPredictTheSimsTruth) {
     std::lock_guard<std::mutex> lock(latest_.mutex);
     const Isometry3d predicted = endoscan::marker::predict_camera_marker(calibration.result, *latest_.measured_cp);
     EXPECT_LT((predicted.translation() - latest_.true_marker->translation()).norm() * 1e3, 2.5);
-    EXPECT_LT(angle_deg(predicted, *latest_.true_marker), 3.0);
+    EXPECT_LT(rotation_error_deg(predicted, *latest_.true_marker), 3.0);
   }
 
   const std::string probe_tip_file = dir_ + "/calib/probe_tip.yaml";
@@ -122,7 +121,7 @@ TEST_F(CalibrateMarkerCli, HandEyeThenProbeTipPredictTheSimsTruth) {
   const Isometry3d truth = true_marker_tip();
   EXPECT_LT((tip.T_marker_tip.translation() - truth.translation()).norm() * 1e3, 1.5) << probe_tip.output();
   // The axis comes from the adapter's design (the sim builds it as designed).
-  EXPECT_LT(angle_deg(tip.T_marker_tip, truth), 0.01);
+  EXPECT_LT(rotation_error_deg(tip.T_marker_tip, truth), 0.01);
   EXPECT_EQ(tip.method, "pivot+design");
 }
 

@@ -7,6 +7,7 @@
 #include "endoscan/core/params.hpp"
 #include "endoscan/geometry/pose_msgs.hpp"
 #include "endoscan/marker/calibration_yaml.hpp"
+#include "endoscan/marker/pose_errors.hpp"
 #include "endoscan/sim/world.hpp"
 #include "scenario.hpp"
 
@@ -40,9 +41,7 @@ Isometry3d true_marker_tip() {
   return instrument.T_M_D();
 }
 
-double angle_deg(const Isometry3d& a, const Isometry3d& b) {
-  return Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle() * 180.0 / M_PI;
-}
+using endoscan::marker::rotation_error_deg;
 
 /// Everything the test listens to, filled on the node's executor thread.
 struct Inbox {
@@ -158,7 +157,7 @@ TEST_F(MarkerTrackerProcess, PosesMatchTheSimsTruthAndTheTipFollowsTheCalibratio
   // The arm stands still (unpowered): every pose is compared with the one truth.
   for (const auto& [stamp_ns, pose] : inbox_.marker) {
     EXPECT_LT((pose.translation() - inbox_.true_marker->translation()).norm() * 1e3, 1.0) << stamp_ns;
-    EXPECT_LT(angle_deg(pose, *inbox_.true_marker), 1.5) << stamp_ns;
+    EXPECT_LT(rotation_error_deg(pose, *inbox_.true_marker), 1.5) << stamp_ns;
   }
   for (const auto& [stamp_ns, pose] : inbox_.tip) {
     EXPECT_LT((pose.translation() - inbox_.true_tip->translation()).norm() * 1e3, 2.0) << stamp_ns;
