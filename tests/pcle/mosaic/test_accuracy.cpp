@@ -4,6 +4,7 @@
 // honeycomb, plus noise sigma 4; raster with overshoot and an Archimedean spiral.
 #include <endoscan/pcle/mosaicker.hpp>
 #include <endoscan/sim/fibre_bundle.hpp>
+#include <pcle_sequence.hpp>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -20,117 +21,8 @@
 namespace endoscan::pcle {
 namespace {
 
-constexpr int kFramePx = 300;
-constexpr double kNoiseDn = 4.0;
-
-/// The texture: tissue paper / its background (removes the real bundle's cores and
-/// vignetting), lightly smoothed; outside the disc filled with the mean. Frames stay
-/// inside the disc: their centres within ~280 px of texture_centre().
-cv::Mat load_texture() {
-  const std::string dir = std::string(ENDOSCAN_SHARED_DIR) + "/data/fibre-bundle/";
-  cv::Mat paper = cv::imread(dir + "tissue_paper.tif", cv::IMREAD_GRAYSCALE);
-  cv::Mat back = cv::imread(dir + "tissue_paper_back.tif", cv::IMREAD_GRAYSCALE);
-  if (paper.empty() || back.empty()) {
-    return {};
-  }
-  paper.convertTo(paper, CV_32F);
-  back.convertTo(back, CV_32F);
-  double back_max = 0.0;
-  cv::minMaxLoc(back, nullptr, &back_max);
-  cv::Mat inside = back > 0.3 * back_max;
-  cv::erode(inside, inside, cv::Mat(), cv::Point(-1, -1), 8);
-  const cv::Moments disc = cv::moments(inside, true);
-  const cv::Point centre(static_cast<int>(disc.m10 / disc.m00),
-                         static_cast<int>(disc.m01 / disc.m00));
-  cv::Mat ratio;
-  cv::divide(paper, cv::max(back, 1.0), ratio);
-  cv::GaussianBlur(ratio, ratio, cv::Size(), 1.5);
-  ratio /= cv::mean(ratio, inside)[0];
-  ratio.setTo(1.0, ~inside);
-  // Centre the disc at (600, 600) of a 1200x1200 texture.
-  cv::Mat texture(1200, 1200, CV_32F, cv::Scalar(1.0));
-  const cv::Rect src(centre.x - 470, centre.y - 470, 940, 940);
-  const cv::Rect clipped = src & cv::Rect(0, 0, ratio.cols, ratio.rows);
-  ratio(clipped).copyTo(texture(cv::Rect(clipped.tl() - src.tl() + cv::Point(130, 130), clipped.size())));
-  return texture;
-}
-
-struct Path {
-  std::vector<cv::Point2d> centres;  ///< frame centres in texture pixels
-};
-
-/// Samples a dense polyline at arc-length steps of ~3 px, varied so shifts are sub-pixel.
-Path resample(const std::vector<cv::Point2d>& dense) {
-  Path path;
-  path.centres.push_back(dense.front());
-  double to_next = 3.0;
-  int step = 0;
-  for (std::size_t i = 1; i < dense.size(); ++i) {
-    const cv::Point2d a = dense[i - 1];
-    const cv::Point2d d = dense[i] - a;
-    const double len = std::hypot(d.x, d.y);
-    double at = 0.0;
-    while (len - at >= to_next) {
-      at += to_next;
-      path.centres.push_back(a + d * (at / len));
-      to_next = 3.0 + 0.45 * std::sin(0.37 * ++step);
-    }
-    to_next -= len - at;
-  }
-  return path;
-}
-
-Path spiral_path() {
-  std::vector<cv::Point2d> dense;
-  const double b = 70.0 / (2.0 * CV_PI);  // 70 px between rings
-  for (double theta = 0.5; b * theta < 250.0; theta += 0.002) {
-    dense.emplace_back(600.0 + b * theta * std::cos(theta), 600.0 + b * theta * std::sin(theta));
-  }
-  return resample(dense);
-}
-
-/// Four rows 80 px apart, each overshooting the 360 px row by 30 px before a half turn.
-Path raster_path() {
-  std::vector<cv::Point2d> dense;
-  for (int row = 0; row < 4; ++row) {
-    const double y = 600.0 - 120.0 + 80.0 * row;
-    const double dir = row % 2 == 0 ? 1.0 : -1.0;
-    for (int step = 0; step <= 840; ++step) {
-      const double x = -210.0 + 0.5 * step;
-      dense.emplace_back(600.0 + dir * x, y);
-    }
-    for (double a = -CV_PI / 2; row < 3 && a <= CV_PI / 2; a += 0.01) {
-      dense.emplace_back(600.0 + dir * (210.0 + 40.0 * std::cos(a)), y + 40.0 + 40.0 * std::sin(a));
-    }
-  }
-  return resample(dense);
-}
-
-/// Renders frames; response = the fixed bundle pattern (or a plain disc without cores).
-class FrameMaker {
- public:
-  FrameMaker(cv::Mat texture, cv::Mat response) : texture_(std::move(texture)),
-                                                   response_(std::move(response)) {}
-  cv::Mat frame(cv::Point2d centre, int index) const {
-    const double half = (kFramePx - 1) / 2.0;
-    const cv::Matx23d m(1, 0, centre.x - half, 0, 1, centre.y - half);
-    cv::Mat signal;
-    cv::warpAffine(texture_, signal, m, cv::Size(kFramePx, kFramePx),
-                   cv::INTER_CUBIC | cv::WARP_INVERSE_MAP, cv::BORDER_REFLECT);
-    signal = signal.mul(response_, 120.0);
-    cv::Mat noise(signal.size(), CV_32F);
-    cv::theRNG().state = 1000 + static_cast<std::uint64_t>(index);
-    cv::randn(noise, 6.0, kNoiseDn);  // dark offset + noise
-    signal += noise;
-    cv::Mat out;
-    signal.convertTo(out, CV_8U);
-    return out;
-  }
-
- private:
-  cv::Mat texture_;
-  cv::Mat response_;
-};
+using test::FramePath;
+using FrameMaker = test::PcleFrameMaker;
 
 struct Accuracy {
   double rms_px = 0.0;
@@ -141,15 +33,15 @@ struct Accuracy {
   int corrected = 0;
 };
 
-Accuracy run(const Path& path, const FrameMaker& maker, const MosaickerOptions& options,
+Accuracy run(const FramePath& path, const FrameMaker& maker, const MosaickerOptions& options,
              Mosaicker* keep = nullptr) {
   Mosaicker local(options);
   Mosaicker& mosaicker = keep != nullptr ? *keep : local;
   Accuracy acc;
   double sum_sq = 0.0;
-  const cv::Point2d start = path.centres.front();
-  for (std::size_t i = 0; i < path.centres.size(); ++i) {
-    const MosaicStep step = mosaicker.process(maker.frame(path.centres[i], static_cast<int>(i)),
+  const cv::Point2d start = path.front();
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    const MosaicStep step = mosaicker.process(maker.frame(path[i], static_cast<int>(i)),
                                               static_cast<std::int64_t>(i) * 12'500'000);
     ++acc.frames;
     if (!step.valid) {
@@ -157,7 +49,7 @@ Accuracy run(const Path& path, const FrameMaker& maker, const MosaickerOptions& 
     }
     ++acc.valid;
     acc.corrected += step.drift_corrected ? 1 : 0;
-    const cv::Point2d truth = path.centres[i] - start;
+    const cv::Point2d truth = path[i] - start;
     const double err = std::hypot(step.x_px - truth.x, step.y_px - truth.y);
     sum_sq += err * err;
     acc.max_px = std::max(acc.max_px, err);
@@ -175,7 +67,7 @@ void print(const char* name, const Accuracy& a) {
 class MosaicAccuracy : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    cv::Mat texture = load_texture();
+    cv::Mat texture = test::load_tissue_texture(ENDOSCAN_SHARED_DIR);
     if (texture.empty()) {
       return;
     }
@@ -206,14 +98,14 @@ std::unique_ptr<FrameMaker> MosaicAccuracy::honeycomb_;
 std::unique_ptr<FrameMaker> MosaicAccuracy::plain_;
 
 TEST_F(MosaicAccuracy, SpiralWithHoneycombIsSubPixel) {
-  const Path path = spiral_path();
+  const FramePath path = test::spiral_path();
   MosaickerOptions options;
   const Accuracy corrected = run(path, *honeycomb_, options);
   options.drift_correction = false;
   const Accuracy odometry = run(path, *honeycomb_, options);
   print("spiral, honeycomb, drift corr.", corrected);
   print("spiral, honeycomb, no drift corr.", odometry);
-  EXPECT_GT(path.centres.size(), 500U);
+  EXPECT_GT(path.size(), 500U);
   EXPECT_EQ(corrected.valid, corrected.frames);
   EXPECT_GT(corrected.corrected, 0);
   // Measured (Release): spiral rms 0.80 max 2.48 final 0.51 / without correction rms 1.61
@@ -227,14 +119,14 @@ TEST_F(MosaicAccuracy, SpiralWithHoneycombIsSubPixel) {
 }
 
 TEST_F(MosaicAccuracy, RasterWithHoneycombIsSubPixel) {
-  const Path path = raster_path();
+  const FramePath path = test::raster_path();
   MosaickerOptions options;
   const Accuracy corrected = run(path, *honeycomb_, options);
   options.drift_correction = false;
   const Accuracy odometry = run(path, *honeycomb_, options);
   print("raster, honeycomb, drift corr.", corrected);
   print("raster, honeycomb, no drift corr.", odometry);
-  EXPECT_GT(path.centres.size(), 500U);
+  EXPECT_GT(path.size(), 500U);
   EXPECT_EQ(corrected.valid, corrected.frames);
   EXPECT_GT(corrected.corrected, 0);
   // Measured (Release): spiral rms 0.80 max 2.48 final 0.51 / without correction rms 1.61
@@ -250,7 +142,7 @@ TEST_F(MosaicAccuracy, RasterWithHoneycombIsSubPixel) {
 // The measurement behind CoreRemoverOptions' default: odometry alone (no drift correction)
 // exposes the zero-shift pull of whatever honeycomb is left.
 TEST_F(MosaicAccuracy, CoreRemovalMethodsCompared) {
-  const Path path = spiral_path();
+  const FramePath path = test::spiral_path();
   MosaickerOptions options;
   options.drift_correction = false;
   options.core.method = CoreRemovalMethod::kNone;
@@ -269,7 +161,7 @@ TEST_F(MosaicAccuracy, CoreRemovalMethodsCompared) {
 }
 
 TEST_F(MosaicAccuracy, CanvasCoversThePathAndMatchesTheTexture) {
-  const Path path = spiral_path();
+  const FramePath path = test::spiral_path();
   Mosaicker mosaicker;
   run(path, *honeycomb_, MosaickerOptions{}, &mosaicker);
   const cv::Mat image = mosaicker.canvas_image();
@@ -283,7 +175,7 @@ TEST_F(MosaicAccuracy, CanvasCoversThePathAndMatchesTheTexture) {
   EXPECT_DOUBLE_EQ(mosaicker.um_per_px(), 0.8);
   // A patch of the mosaic around the start correlates with the texture there.
   const cv::Rect patch(static_cast<int>(origin.x) - 65, static_cast<int>(origin.y) - 65, 130, 130);
-  cv::Mat expected = honeycomb_->frame(path.centres.front(), 0);
+  cv::Mat expected = honeycomb_->frame(path.front(), 0);
   cv::Mat score;
   cv::matchTemplate(image(patch), expected(cv::Rect(100, 100, 100, 100)), score,
                     cv::TM_CCOEFF_NORMED);
