@@ -95,10 +95,10 @@ void BM_Registration(benchmark::State& state) {
   (void)core.apply(frames()[0], a, false);
   (void)core.apply(frames()[10], b, false);
   PreparedFrame ref;
-  FrameRegistrar::prepare(a, ref);
+  reg.prepare(a, ref);
   PreparedFrame cur;
   while (state.KeepRunning()) {
-    FrameRegistrar::prepare(b, cur);
+    reg.prepare(b, cur);
     benchmark::DoNotOptimize(reg.match(cur, ref, {30.0, 2.0}));
   }
 }

@@ -108,14 +108,13 @@ TEST_F(MosaicAccuracy, SpiralWithHoneycombIsSubPixel) {
   EXPECT_GT(path.size(), 500U);
   EXPECT_EQ(corrected.valid, corrected.frames);
   EXPECT_GT(corrected.corrected, 0);
-  // Measured (Release): spiral rms 0.80 max 2.48 final 0.51 / without correction rms 1.61
-  // max 3.30 final 2.23; raster rms 0.55 max 1.92 final 0.71 / 0.77, 1.55, 1.21. The issue's
-  // 1 px maximum is not met yet (single-frame outliers, see the report); these bounds catch
-  // regressions.
-  EXPECT_LE(corrected.max_px, 3.0);
-  EXPECT_LE(corrected.rms_px, 1.0);
-  EXPECT_LE(corrected.final_px, 1.5);
-  EXPECT_LE(odometry.max_px, 4.0);
+  // Measured (Release): rms 0.147, max 0.351, final 0.226 px; without drift correction
+  // rms 0.550, max 1.010, final 0.708 px. The target: a maximum of 1 px.
+  EXPECT_LE(corrected.max_px, 1.0);
+  EXPECT_LE(corrected.rms_px, 0.3);
+  EXPECT_LE(corrected.final_px, 0.5);
+  EXPECT_LT(corrected.final_px, odometry.final_px);
+  EXPECT_LE(odometry.max_px, 2.0);
 }
 
 TEST_F(MosaicAccuracy, RasterWithHoneycombIsSubPixel) {
@@ -129,14 +128,13 @@ TEST_F(MosaicAccuracy, RasterWithHoneycombIsSubPixel) {
   EXPECT_GT(path.size(), 500U);
   EXPECT_EQ(corrected.valid, corrected.frames);
   EXPECT_GT(corrected.corrected, 0);
-  // Measured (Release): spiral rms 0.80 max 2.48 final 0.51 / without correction rms 1.61
-  // max 3.30 final 2.23; raster rms 0.55 max 1.92 final 0.71 / 0.77, 1.55, 1.21. The issue's
-  // 1 px maximum is not met yet (single-frame outliers, see the report); these bounds catch
-  // regressions.
-  EXPECT_LE(corrected.max_px, 3.0);
-  EXPECT_LE(corrected.rms_px, 1.0);
-  EXPECT_LE(corrected.final_px, 1.5);
-  EXPECT_LE(odometry.max_px, 4.0);
+  // Measured (Release): rms 0.290, max 0.735, final 0.160 px; without drift correction
+  // rms 0.482, max 0.893, final 0.490 px.
+  EXPECT_LE(corrected.max_px, 1.0);
+  EXPECT_LE(corrected.rms_px, 0.45);
+  EXPECT_LE(corrected.final_px, 0.5);
+  EXPECT_LT(corrected.rms_px, odometry.rms_px);
+  EXPECT_LE(odometry.max_px, 2.0);
 }
 
 // The measurement behind CoreRemoverOptions' default: odometry alone (no drift correction)
@@ -157,7 +155,11 @@ TEST_F(MosaicAccuracy, CoreRemovalMethodsCompared) {
   print("no drift corr., flat field", flat);
   print("no drift corr., flat field, no cores", no_cores);
 
-  EXPECT_LT(gaussian.rms_px, none.rms_px);
+  // Measured (Release): none rms 3.20 / max 7.79, gaussian 0.59 / 1.08, flat field
+  // 0.55 / 1.01 px; the same bundle without cores 0.23 / 0.44 px.
+  EXPECT_LT(gaussian.rms_px, 0.5 * none.rms_px);
+  EXPECT_LE(flat.rms_px, gaussian.rms_px);
+  EXPECT_LT(no_cores.rms_px, flat.rms_px);
 }
 
 TEST_F(MosaicAccuracy, CanvasCoversThePathAndMatchesTheTexture) {

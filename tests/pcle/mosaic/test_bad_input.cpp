@@ -150,13 +150,13 @@ TEST(FrameRegistrar, RecoversSubPixelShiftWithoutLockingToIntegers) {
   cv::Mat b;
   ASSERT_TRUE(core.apply(frame_at({500, 500}), a, false).is_ok());
   PreparedFrame ref;
-  FrameRegistrar::prepare(a, ref);
+  reg.prepare(a, ref);
   double worst = 0.0;
   for (int step = 0; step <= 12; ++step) {
     const double s = 0.25 * step;
     ASSERT_TRUE(core.apply(frame_at({500 + s, 500 - 0.5 * s}), b, false).is_ok());
     PreparedFrame cur;
-    FrameRegistrar::prepare(b, cur);
+    reg.prepare(b, cur);
     const PairMatch m = reg.match(cur, ref, {0, 0});
     ASSERT_TRUE(reg.confident(m));
     worst = std::max({worst, std::abs(m.offset_px.x - s), std::abs(m.offset_px.y + 0.5 * s)});

@@ -26,9 +26,19 @@ FrameRegistrar::FrameRegistrar(const FrameRegistrarOptions& options) : options_(
   options_.fine_search_px = std::max(1, options_.fine_search_px);
 }
 
-void FrameRegistrar::prepare(const cv::Mat& full, PreparedFrame& out) {
-  out.full = full;
-  cv::pyrDown(full, out.half);
+void FrameRegistrar::prepare(const cv::Mat& core_removed, PreparedFrame& out) const {
+  if (options_.normalise_sigma_px <= 0.0) {
+    core_removed.copyTo(out.full);
+  } else {
+    // The low-pass is smooth: a quarter-resolution blur, bilinearly enlarged, costs a
+    // fraction of a full-resolution one with a 120-tap kernel.
+    cv::resize(core_removed, small_, cv::Size(), 0.25, 0.25, cv::INTER_AREA);
+    cv::GaussianBlur(small_, small_, cv::Size(), options_.normalise_sigma_px / 4.0);
+    cv::resize(small_, low_, core_removed.size(), 0, 0, cv::INTER_LINEAR);
+    cv::max(low_, 1.0, low_);  // the dark outside of the disc
+    cv::divide(core_removed, low_, out.full, 100.0);
+  }
+  cv::pyrDown(out.full, out.half);
 }
 
 bool FrameRegistrar::is_dark(const cv::Mat& raw) const {
@@ -102,16 +112,36 @@ cv::Point FrameRegistrar::coarse(const PreparedFrame& current, const PreparedFra
 
 PairMatch FrameRegistrar::fine(const cv::Mat& current, const cv::Mat& reference,
                                cv::Point template_tl, cv::Point offset_px) const {
+  // Hill-climb: a peak on the border of the searched square may not be the peak, so the
+  // square is moved onto it (a poor prediction costs a few more small searches).
+  PairMatch m;
+  cv::Point offset = offset_px;
+  for (int attempt = 0; attempt <= options_.fine_recentre_steps; ++attempt) {
+    bool on_border = false;
+    m = fine_once(current, reference, template_tl, offset, &on_border);
+    if (!m.found || !on_border) {
+      break;
+    }
+    offset = cv::Point(static_cast<int>(std::lround(m.offset_px.x)),
+                       static_cast<int>(std::lround(m.offset_px.y)));
+  }
+  return m;
+}
+
+PairMatch FrameRegistrar::fine_once(const cv::Mat& current, const cv::Mat& reference,
+                                    cv::Point template_tl, cv::Point offset_px,
+                                    bool* on_border) const {
   const int t = options_.template_px;
-  const int f = options_.fine_search_px + 2;  // +2: the sharpness ring around any peak
+  const int r = options_.fine_search_px;
+  const int f = r + 2;  // +2: the sharpness ring around any peak
   const cv::Point expected = template_tl + offset_px;
-  const cv::Rect window =
-      cv::Rect(expected.x - f, expected.y - f, t + 2 * f, t + 2 * f) & bounds_of(reference);
+  const cv::Rect wanted(expected.x - f, expected.y - f, t + 2 * f, t + 2 * f);
+  const cv::Rect window = wanted & bounds_of(reference);
   PairMatch m;
   if (window.width < t + 5 || window.height < t + 5) {
     return m;
   }
-  cv::Mat score;
+  cv::Mat& score = score_;
   cv::matchTemplate(reference(window), current(cv::Rect(template_tl, cv::Size(t, t))), score,
                     cv::TM_CCOEFF_NORMED);
   // The peak is searched only over the fine radius; the outer ring serves the sharpness.
@@ -119,6 +149,8 @@ PairMatch FrameRegistrar::fine(const cv::Mat& current, const cv::Mat& reference,
   double peak_ncc = 0.0;
   cv::Point peak;
   cv::minMaxLoc(score(inner), nullptr, &peak_ncc, nullptr, &peak);
+  *on_border = window == wanted && (peak.x == 0 || peak.y == 0 || peak.x == inner.width - 1 ||
+                                    peak.y == inner.height - 1);
   peak += inner.tl();
   const auto at = [&score](int x, int y) { return static_cast<double>(score.at<float>(y, x)); };
   const double sub_x = parabola_peak(at(peak.x - 1, peak.y), peak_ncc, at(peak.x + 1, peak.y));

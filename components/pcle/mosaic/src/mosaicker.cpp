@@ -49,8 +49,10 @@ void Mosaicker::reset() {
   history_.assign(static_cast<std::size_t>(std::max(2, options_.history_frames)), HistoryEntry{});
   next_slot_ = 0;
   last_slot_ = -1;
+  reference_slot_ = -1;
   position_px_ = velocity_px_ = cv::Point2d();
   lost_ = false;
+  tracked_frames_ = 0;
   frame_index_ = 0;
 }
 
@@ -93,13 +95,13 @@ MosaicStep Mosaicker::process(const cv::Mat& frame, std::int64_t stamp_ns) {
   if (registrar_.is_dark(frame)) {
     return reject(step, MosaicStatus::kDark, "frame is dark (out of contact): position held");
   }
-  if (const core::Status s = core_.apply(frame, current_.full, true); !s) {
+  if (const core::Status s = core_.apply(frame, core_removed_, true); !s) {
     return reject(step, MosaicStatus::kBadInput, s.message());
   }
-  if (registrar_.is_textureless(current_.full)) {
+  if (registrar_.is_textureless(core_removed_)) {
     return reject(step, MosaicStatus::kLowTexture, "no texture to register: position held");
   }
-  FrameRegistrar::prepare(current_.full, current_);
+  registrar_.prepare(core_removed_, current_);
   if (last_slot_ < 0) {
     return start(step);
   }
@@ -109,6 +111,7 @@ MosaicStep Mosaicker::process(const cv::Mat& frame, std::int64_t stamp_ns) {
 
 MosaicStep Mosaicker::start(MosaicStep step) {
   position_px_ = velocity_px_ = cv::Point2d();
+  tracked_frames_ = 0;
   lost_ = false;
   accept(step, cv::Point2d());
   step.status = MosaicStatus::kFirstFrame;
@@ -138,15 +141,40 @@ int Mosaicker::choose_reference(cv::Point2d predicted_px) const {
   return best;
 }
 
+int Mosaicker::sticky_reference(cv::Point2d predicted_px) const {
+  if (reference_slot_ < 0 || lost_) {
+    return -1;
+  }
+  const HistoryEntry& h = history_[static_cast<std::size_t>(reference_slot_)];
+  const double d = norm(h.position_px - predicted_px);
+  return h.used && d >= options_.reference_min_px && d <= options_.reference_max_px
+             ? reference_slot_
+             : -1;
+}
+
 bool Mosaicker::register_frame(MosaicStep& step) {
   const cv::Point2d predicted = position_px_ + (lost_ ? cv::Point2d() : velocity_px_);
-  int ref = choose_reference(predicted);
+  int ref = sticky_reference(predicted);
+  if (ref < 0) {
+    ref = choose_reference(predicted);
+  }
   if (ref < 0) {
     ref = last_slot_;
   }
+  reference_slot_ = ref;
   const HistoryEntry& reference = history_[static_cast<std::size_t>(ref)];
-  const PairMatch m = registrar_.match(current_, reference.frame, predicted - reference.position_px,
-                                       lost_ ? options_.lost_search_px : -1);
+  const cv::Point2d expected = predicted - reference.position_px;
+  // While tracking, the constant-velocity prediction is within a pixel or two: the fine
+  // search alone (it follows a peak off its border) is faster and cannot be lured by a
+  // half-resolution peak of the fixed pattern. The coarse search is the fallback.
+  PairMatch m;
+  if (!lost_ && tracked_frames_ >= 2) {
+    m = registrar_.match(current_, reference.frame, expected, 0);
+  }
+  if (!registrar_.confident(m)) {
+    m = registrar_.match(current_, reference.frame, expected,
+                         lost_ ? options_.lost_search_px : -1);
+  }
   if (!registrar_.confident(m)) {
     if (lost_ && options_.drift_correction) {
       const DriftObservation found =
@@ -188,8 +216,9 @@ void Mosaicker::accept(MosaicStep& step, cv::Point2d position_px) {
   }
   const cv::Point2d increment = position - position_px_;
   velocity_px_ = lost_ ? cv::Point2d() : increment;
+  tracked_frames_ = lost_ ? 1 : tracked_frames_ + 1;
   position_px_ = position;
-  canvas_.add(current_.full, position);
+  canvas_.add(core_removed_, position);
   lost_ = false;
   step.valid = true;
   step.status = MosaicStatus::kOk;
@@ -208,6 +237,9 @@ void Mosaicker::remember(cv::Point2d position_px) {
     return;
   }
   // Swap, not copy: the oldest entry's buffers are refilled by the next frame.
+  if (static_cast<int>(next_slot_) == reference_slot_) {
+    reference_slot_ = -1;  // about to be overwritten
+  }
   HistoryEntry& slot = history_[next_slot_];
   std::swap(current_, slot.frame);
   slot.position_px = position_px;

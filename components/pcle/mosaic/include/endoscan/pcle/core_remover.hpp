@@ -12,36 +12,44 @@ namespace endoscan::pcle {
 enum class CoreRemovalMethod {
   kNone,       ///< only converted to float (for comparison)
   kGaussian,   ///< Gaussian low-pass at the core spacing
-  kFlatField,  ///< flat field learnt from the sequence divided out, then mild smoothing
+  kFlatField,  ///< Gaussian low-pass, then divided by the low-passed flat field (dark removed)
 };
 
-/// Defaults measured on 300x300 frames with the simulator's bundle (spacing ~1.7 px) over
-/// tissue-paper texture: the flat field leaves the least zero-shift pull (tests/pcle/mosaic).
+/// Defaults measured on 300x300 frames with the simulator's bundle over tissue-paper
+/// texture (tests/pcle/mosaic, CoreRemovalMethodsCompared).
 struct CoreRemoverOptions {
-  CoreRemovalMethod method = CoreRemovalMethod::kGaussian;
-  /// kGaussian: sigma of the low-pass; ~0.7 core spacings (1.72 px at a 300 px disc)
+  CoreRemovalMethod method = CoreRemovalMethod::kFlatField;
+  /// Sigma of the low-pass (both methods); ~0.7 core spacings (1.72 px at a 300 px disc)
   /// suppresses the lattice while keeping the 2.5 um optical resolution.
   double gaussian_sigma_px = 1.2;
-  /// kFlatField: the flat field keeps only structure finer than this (the honeycomb and its
-  /// moire); coarser structure of the running mean is texture that has not averaged out yet.
-  /// 0: the whole running mean (normalised to its mean) is the flat field, which also
-  /// divides out vignetting.
-  double flat_highpass_sigma_px = 0.0;
+  /// kFlatField: the flat field keeps only structure finer than this (the honeycomb's moire
+  /// and the transmission of single cores). 0: the whole normalised running mean, which also
+  /// divides out vignetting but, over a short or one-directional path, the texture the path
+  /// has not averaged out yet: a coarse pattern fixed to the frame (a raster's rows would
+  /// leave stripes), worse than the vignetting it removes. The registrar's local
+  /// normalisation takes care of coarse patterns instead.
+  double flat_highpass_sigma_px = 3.0;
   int flat_min_frames = 24;  ///< before this many learnt frames, kGaussian is used instead
-  double smooth_sigma_px = 0.8;     ///< kFlatField: mild smoothing after the division
   int flat_window_frames = 256;     ///< running mean over about this many learnt frames
   int flat_update_every = 8;        ///< the flat field is rebuilt every this many frames
-  double min_flat_signal_dn = 4.0;  ///< darker running mean (outside the disc): left as is
+  /// Detector dark level, DN, subtracted before the division (a dark level divided by the
+  /// flat field would be a honeycomb of its own). < 0: estimated as the dark_percentile of
+  /// the running mean, i.e. from the dark outside of the bundle's disc.
+  double dark_level_dn = -1.0;
+  double dark_percentile = 2.0;
+  double min_flat_signal_dn = 4.0;  ///< dimmer running mean (outside the disc): left as is
 };
 
 /// Turns a raw 8-bit pCLE frame into a float frame (DN) without the fixed fibre-core
 /// pattern. The honeycomb is fixed to the frame, not to the tissue, so left in it pulls any
-/// correlation toward zero shift. With kFlatField the pattern is estimated from the
-/// sequence itself: the running mean of in-contact frames converges to the bundle response
-/// times the mean tissue brightness; its fine (high-pass) part is the honeycomb, which is
-/// divided out, followed by a mild Gaussian. Early in a sequence (few learnt frames) the
-/// flat field is weaker, never wrong by more than the texture's own fine structure.
-/// Not thread-safe; one instance per stream.
+/// correlation toward zero shift, and toward whole lattice vectors at larger shifts. A
+/// Gaussian low-pass removes the lattice frequency but not the moire that pixel sampling
+/// folds down from it, nor the cores' varied transmission: both are a multiplicative
+/// pattern fixed to the frame. kFlatField therefore divides the low-passed frame, minus the
+/// dark level, by the low-passed flat field, estimated from the sequence itself: the
+/// running mean of in-contact frames converges to the bundle response times the mean tissue
+/// brightness, because the tissue moves and the pattern does not. Early in a sequence (fewer
+/// than flat_min_frames learnt frames) it is kGaussian. Not thread-safe; one per stream.
 class CoreRemover {
  public:
   explicit CoreRemover(const CoreRemoverOptions& options = {});
@@ -56,12 +64,16 @@ class CoreRemover {
   const CoreRemoverOptions& options() const { return options_; }
 
  private:
-  void learn(const cv::Mat& raw_f);
+  void learn(const cv::Mat& blurred);
   void rebuild_flat();
+  double estimate_dark() const;
 
   CoreRemoverOptions options_;
   cv::Mat raw_f_;
-  cv::Mat mean_;
+  cv::Mat blurred_;
+  cv::Mat mean_;      ///< running mean of the low-passed frames
+  cv::Mat scratch_;
+  float dark_dn_ = 0.0F;
   cv::Mat flat_;
   int learnt_frames_ = 0;
 };

@@ -12,8 +12,13 @@ struct FrameRegistrarOptions {
   int template_px = 96;         ///< square template; must fit, with the offset, inside the disc
   int search_px = 24;           ///< search radius around the prediction (searched at half res)
   int fine_search_px = 2;       ///< full-resolution NCC search around the coarse peak
+  int fine_recentre_steps = 3;  ///< times the fine search follows a peak on its border
   int refine_iterations = 4;    ///< Lucas-Kanade steps after the NCC peak (0: parabola only)
   double refine_stop_px = 0.005;  ///< stop refining when a step is smaller than this
+  /// Frames are divided by their own low-pass at this sigma before matching, so coarse
+  /// patterns fixed to the frame (vignetting, the flat field's leftovers, uneven contact)
+  /// cancel instead of pulling the match toward zero shift. 0: off.
+  double normalise_sigma_px = 20.0;
   double min_ncc = 0.5;         ///< lower NCC peak: low confidence, frame rejected
   double min_sharpness = 0.002; ///< peak minus the NCC 2 px away: a flat peak is ambiguous
   double min_mean_dn = 12.0;    ///< darker frame: out of contact
@@ -23,7 +28,8 @@ struct FrameRegistrarOptions {
   double max_offset_px = 130.0;
 };
 
-/// A core-removed frame (CV_32F, DN) with its half-resolution copy for the coarse search.
+/// A frame ready for matching (CV_32F, locally normalised, mean ~100) with its
+/// half-resolution copy for the coarse search.
 struct PreparedFrame {
   cv::Mat full;
   cv::Mat half;
@@ -51,8 +57,9 @@ class FrameRegistrar {
  public:
   explicit FrameRegistrar(const FrameRegistrarOptions& options = {});
 
-  /// Builds the half-resolution copy; full must be CV_32FC1.
-  static void prepare(const cv::Mat& full, PreparedFrame& out);
+  /// Normalises a core-removed CV_32FC1 frame into out (never aliasing it) and builds the
+  /// half-resolution copy.
+  void prepare(const cv::Mat& core_removed, PreparedFrame& out) const;
 
   /// Matches current against reference around predicted_px; search_px < 0 takes the
   /// options' radius, 0 skips the coarse search (for a good prediction).
@@ -70,10 +77,15 @@ class FrameRegistrar {
                    cv::Point template_tl, cv::Point2d predicted_px, int search_px) const;
   PairMatch fine(const cv::Mat& current, const cv::Mat& reference, cv::Point template_tl,
                  cv::Point offset_px) const;
+  PairMatch fine_once(const cv::Mat& current, const cv::Mat& reference, cv::Point template_tl,
+                      cv::Point offset_px, bool* on_border) const;
   cv::Point2d refine(const cv::Mat& templ, const cv::Mat& reference, cv::Point template_tl,
                      cv::Point2d offset_px) const;
 
   FrameRegistrarOptions options_;
+  mutable cv::Mat score_;  ///< scratch: matchTemplate's result
+  mutable cv::Mat small_;  ///< scratch: the quarter-resolution low-pass
+  mutable cv::Mat low_;
 };
 
 }  // namespace endoscan::pcle

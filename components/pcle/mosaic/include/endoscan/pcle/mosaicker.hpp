@@ -52,13 +52,15 @@ struct MosaickerOptions {
   double fov_um = 240.0;        ///< field of view across the frame width
   double max_shift_px = 40.0;   ///< larger change from the predicted motion: kJump
   int lost_search_px = 60;      ///< search radius for the first frame after a lost one
-  /// Each frame is registered against the recent frame whose distance from the predicted
-  /// position is nearest reference_target_px and at least reference_min_px when one is:
-  /// the fixed-pattern residue pulls toward zero shift only within a few px of it, and errors
-  /// add up per hop instead of per frame. reference_max_px bounds the offset (overlap).
+  /// Frames are registered against a reference frame kept while it stays between
+  /// reference_min_px and reference_max_px from the predicted position; then the recent frame
+  /// nearest reference_target_px (and at least reference_min_px away) becomes the reference.
+  /// The fixed-pattern residue pulls toward zero shift only within a few px of it; errors add
+  /// up per change of reference, not per frame; and consecutive frames share their
+  /// reference's error, so the track does not jitter between chains of references.
   double reference_min_px = 12.0;
-  double reference_target_px = 30.0;
-  double reference_max_px = 60.0;
+  double reference_target_px = 20.0;
+  double reference_max_px = 45.0;
   int history_frames = 32;        ///< recent frames kept as reference candidates
   double history_step_px = 2.0;   ///< a frame enters the history once this far from the last
   bool drift_correction = true;
@@ -99,6 +101,7 @@ class Mosaicker {
   bool register_frame(MosaicStep& step);
   void accept(MosaicStep& step, cv::Point2d position_px);
   int choose_reference(cv::Point2d predicted_px) const;
+  int sticky_reference(cv::Point2d predicted_px) const;
   void remember(cv::Point2d position_px);
 
   struct HistoryEntry {
@@ -117,9 +120,11 @@ class Mosaicker {
   std::vector<HistoryEntry> history_;  ///< ring of recent frames (references)
   std::size_t next_slot_ = 0;
   int last_slot_ = -1;
+  int reference_slot_ = -1;    ///< the reference of the previous frame, kept while in range
   cv::Point2d position_px_;    ///< last valid position
   cv::Point2d velocity_px_;    ///< last incremental shift, for the prediction
   bool lost_ = false;
+  int tracked_frames_ = 0;     ///< valid frames in a row: the prediction is good from 2 on
   std::int64_t frame_index_ = 0;
 };
 
