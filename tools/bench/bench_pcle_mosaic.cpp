@@ -86,23 +86,49 @@ void BM_CoreRemoval(benchmark::State& state) {
 }
 BENCHMARK(BM_CoreRemoval)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
-void BM_Registration(benchmark::State& state) {
-  cv::setNumThreads(1);
-  CoreRemover core;
-  FrameRegistrar reg;
+/// Two core-removed frames 10 frames (~30 px) apart on the circle; the second lies about (-3, 29.8) px from the first.
+struct FramePair {
   cv::Mat a;
   cv::Mat b;
-  (void)core.apply(frames()[0], a, false);
-  (void)core.apply(frames()[10], b, false);
-  PreparedFrame ref;
-  reg.prepare(a, ref);
+};
+const FramePair& frame_pair() {
+  static const FramePair pair = [] {
+    CoreRemover core;
+    FramePair p;
+    (void)core.apply(frames()[0], p.a, false);
+    (void)core.apply(frames()[10], p.b, false);
+    return p;
+  }();
+  return pair;
+}
+
+void BM_PrepareFrame(benchmark::State& state) {
+  cv::setNumThreads(1);
+  FrameRegistrar reg;
   PreparedFrame cur;
   while (state.KeepRunning()) {
-    reg.prepare(b, cur);
-    benchmark::DoNotOptimize(reg.match(cur, ref, {30.0, 2.0}));
+    reg.prepare(frame_pair().b, cur);
+    benchmark::DoNotOptimize(cur.half.data);
   }
 }
-BENCHMARK(BM_Registration)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_PrepareFrame)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+/// search_px 0: while tracking (fine search, following its peak); -1: the +-24 px coarse
+/// search of a first frame or a fallback.
+void BM_Registration(benchmark::State& state) {
+  cv::setNumThreads(1);
+  FrameRegistrar reg;
+  PreparedFrame ref;
+  PreparedFrame cur;
+  reg.prepare(frame_pair().a, ref);
+  reg.prepare(frame_pair().b, cur);
+  const int search_px = static_cast<int>(state.range(0));
+  while (state.KeepRunning()) {
+    benchmark::DoNotOptimize(reg.match(cur, ref, {-3.0, 29.8}, search_px));
+  }
+}
+BENCHMARK(BM_Registration)->Arg(0)->Arg(-1)->Unit(benchmark::kMicrosecond)->Repetitions(5)
+    ->ReportAggregatesOnly(true);
 
 void BM_Blend(benchmark::State& state) {
   cv::setNumThreads(1);

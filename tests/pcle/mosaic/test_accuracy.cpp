@@ -108,8 +108,8 @@ TEST_F(MosaicAccuracy, SpiralWithHoneycombIsSubPixel) {
   EXPECT_GT(path.size(), 500U);
   EXPECT_EQ(corrected.valid, corrected.frames);
   EXPECT_GT(corrected.corrected, 0);
-  // Measured (Release): rms 0.147, max 0.351, final 0.226 px; without drift correction
-  // rms 0.550, max 1.010, final 0.708 px. The target: a maximum of 1 px.
+  // Measured (Release): rms 0.164, max 0.644, final 0.111 px; without drift correction
+  // rms 0.453, max 0.950, final 0.704 px. The target: a maximum of 1 px.
   EXPECT_LE(corrected.max_px, 1.0);
   EXPECT_LE(corrected.rms_px, 0.3);
   EXPECT_LE(corrected.final_px, 0.5);
@@ -128,8 +128,8 @@ TEST_F(MosaicAccuracy, RasterWithHoneycombIsSubPixel) {
   EXPECT_GT(path.size(), 500U);
   EXPECT_EQ(corrected.valid, corrected.frames);
   EXPECT_GT(corrected.corrected, 0);
-  // Measured (Release): rms 0.290, max 0.735, final 0.160 px; without drift correction
-  // rms 0.482, max 0.893, final 0.490 px.
+  // Measured (Release): rms 0.141, max 0.342, final 0.126 px; without drift correction
+  // rms 0.227, max 0.497, final 0.109 px.
   EXPECT_LE(corrected.max_px, 1.0);
   EXPECT_LE(corrected.rms_px, 0.45);
   EXPECT_LE(corrected.final_px, 0.5);
@@ -138,28 +138,74 @@ TEST_F(MosaicAccuracy, RasterWithHoneycombIsSubPixel) {
 }
 
 // The measurement behind CoreRemoverOptions' default: odometry alone (no drift correction)
-// exposes the zero-shift pull of whatever honeycomb is left.
+// exposes the pull of whatever fixed pattern is left, over both paths (the raster's
+// one-directional rows show it most).
 TEST_F(MosaicAccuracy, CoreRemovalMethodsCompared) {
-  const FramePath path = test::spiral_path();
+  const FramePath spiral = test::spiral_path();
+  const FramePath raster = test::raster_path();
   MosaickerOptions options;
   options.drift_correction = false;
+  const auto both = [&](const char* name, const FrameMaker& maker) {
+    const Accuracy a = run(spiral, maker, options);
+    const Accuracy b = run(raster, maker, options);
+    print((std::string(name) + ", spiral").c_str(), a);
+    print((std::string(name) + ", raster").c_str(), b);
+    return std::hypot(a.rms_px, b.rms_px) / std::sqrt(2.0);
+  };
   options.core.method = CoreRemovalMethod::kNone;
-  const Accuracy none = run(path, *honeycomb_, options);
+  const double none = both("no core removal", *honeycomb_);
   options.core.method = CoreRemovalMethod::kGaussian;
-  const Accuracy gaussian = run(path, *honeycomb_, options);
+  const double gaussian = both("gaussian", *honeycomb_);
   options.core.method = CoreRemovalMethod::kFlatField;
-  const Accuracy flat = run(path, *honeycomb_, options);
-  const Accuracy no_cores = run(path, *plain_, options);
-  print("no drift corr., no core removal", none);
-  print("no drift corr., gaussian", gaussian);
-  print("no drift corr., flat field", flat);
-  print("no drift corr., flat field, no cores", no_cores);
+  const double flat = both("flat field", *honeycomb_);
+  const double no_cores = both("flat field, no cores", *plain_);
+  std::printf("[accuracy] odometry rms over both paths: none %.3f gaussian %.3f flat field %.3f "
+              "no cores %.3f px\n", none, gaussian, flat, no_cores);
+  // Measured (Release): none 2.40, gaussian 0.73, flat field 0.36, no cores 0.35 px.
+  EXPECT_LT(gaussian, 0.5 * none);
+  EXPECT_LT(flat, 0.8 * gaussian);
+  EXPECT_LT(flat, 0.5);
+}
 
-  // Measured (Release): none rms 3.20 / max 7.79, gaussian 0.59 / 1.08, flat field
-  // 0.55 / 1.01 px; the same bundle without cores 0.23 / 0.44 px.
-  EXPECT_LT(gaussian.rms_px, 0.5 * none.rms_px);
-  EXPECT_LE(flat.rms_px, gaussian.rms_px);
-  EXPECT_LT(no_cores.rms_px, flat.rms_px);
+// The anchor's method (PyFibreBundle's Mosaic): the raw frame's central half located in the
+// previous raw frame by integer-pixel NCC, shifts summed. It drifts; ours must not.
+Accuracy run_naive(const FramePath& path, const FrameMaker& maker) {
+  Accuracy acc;
+  double sum_sq = 0.0;
+  cv::Mat previous = maker.frame(path.front(), 0);
+  cv::Point2d position;
+  cv::Mat score;
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    const cv::Mat current = maker.frame(path[i], static_cast<int>(i));
+    cv::matchTemplate(previous, current(cv::Rect(75, 75, 150, 150)), score, cv::TM_CCOEFF_NORMED);
+    cv::Point peak;
+    cv::minMaxLoc(score, nullptr, nullptr, nullptr, &peak);
+    position += cv::Point2d(peak.x - 75, peak.y - 75);
+    const cv::Point2d truth = path[i] - path.front();
+    const double err = std::hypot(position.x - truth.x, position.y - truth.y);
+    sum_sq += err * err;
+    acc.max_px = std::max(acc.max_px, err);
+    acc.final_px = err;
+    previous = current;
+    ++acc.frames;
+  }
+  acc.valid = acc.frames;
+  acc.rms_px = std::sqrt(sum_sq / std::max(1, acc.frames));
+  return acc;
+}
+
+TEST_F(MosaicAccuracy, NaiveConsecutiveRegistrationDriftsAndOursDoesNot) {
+  const FramePath path = test::spiral_path();
+  const Accuracy naive_plain = run_naive(path, *plain_);
+  const Accuracy naive_honeycomb = run_naive(path, *honeycomb_);
+  const Accuracy ours = run(path, *honeycomb_, MosaickerOptions{});
+  print("spiral, naive, no cores", naive_plain);
+  print("spiral, naive, honeycomb", naive_honeycomb);
+  print("spiral, ours, honeycomb", ours);
+  // Measured (Release): naive without cores rms 8.1, max 17.2 px (integer steps of ~3 px
+  // round off); with the honeycomb it locks to zero shift (rms 177 px); ours 0.16 / 0.64 px.
+  EXPECT_LT(ours.rms_px * 3.0, naive_plain.rms_px);
+  EXPECT_LT(ours.max_px * 2.0, naive_honeycomb.max_px);
 }
 
 TEST_F(MosaicAccuracy, CanvasCoversThePathAndMatchesTheTexture) {

@@ -3,6 +3,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <vector>
 
@@ -30,10 +31,10 @@ core::Status CoreRemover::apply(const cv::Mat& raw, cv::Mat& out, bool learn_fra
       raw_f_.copyTo(out);
       break;
     case CoreRemovalMethod::kGaussian:
-      cv::GaussianBlur(raw_f_, out, cv::Size(), options_.gaussian_sigma_px);
+      blur(raw_f_, out);
       break;
     case CoreRemovalMethod::kFlatField:
-      cv::GaussianBlur(raw_f_, blurred_, cv::Size(), options_.gaussian_sigma_px);
+      blur(raw_f_, blurred_);
       if (learn_frame) {
         learn(blurred_);
       }
@@ -41,11 +42,29 @@ core::Status CoreRemover::apply(const cv::Mat& raw, cv::Mat& out, bool learn_fra
         blurred_.copyTo(out);
         break;
       }
-      cv::subtract(blurred_, dark_dn_, blurred_);
-      cv::divide(blurred_, flat_, out);
+      divide_flat(blurred_, out);
       break;
   }
   return core::Status::ok();
+}
+
+void CoreRemover::blur(const cv::Mat& in, cv::Mat& out) const {
+  // +-2.5 sigma: OpenCV's default for float images (+-4 sigma) costs 40 % more for
+  // weights below 2 %.
+  const int k = 2 * static_cast<int>(std::ceil(2.5 * options_.gaussian_sigma_px)) + 1;
+  cv::GaussianBlur(in, out, cv::Size(k, k), options_.gaussian_sigma_px);
+}
+
+void CoreRemover::divide_flat(const cv::Mat& blurred, cv::Mat& out) const {
+  out.create(blurred.size(), CV_32F);
+  for (int y = 0; y < blurred.rows; ++y) {
+    const auto* in = blurred.ptr<float>(y);
+    const auto* inv = inverse_flat_.ptr<float>(y);
+    auto* o = out.ptr<float>(y);
+    for (int x = 0; x < blurred.cols; ++x) {
+      o[x] = (in[x] - dark_dn_) * inv[x];
+    }
+  }
 }
 
 void CoreRemover::learn(const cv::Mat& blurred) {
@@ -67,7 +86,16 @@ double CoreRemover::estimate_dark() const {
   if (options_.dark_level_dn >= 0.0) {
     return options_.dark_level_dn;
   }
-  std::vector<float> values(mean_.begin<float>(), mean_.end<float>());
+  // Every 4th pixel of every 4th row: the percentile of 5600 values is as good and 16
+  // times cheaper.
+  std::vector<float> values;
+  values.reserve(mean_.total() / 16 + 1);
+  for (int y = 0; y < mean_.rows; y += 4) {
+    const auto* row = mean_.ptr<float>(y);
+    for (int x = 0; x < mean_.cols; x += 4) {
+      values.push_back(row[x]);
+    }
+  }
   const auto rank = static_cast<std::ptrdiff_t>(
       std::clamp(options_.dark_percentile, 0.0, 100.0) / 100.0 * (values.size() - 1));
   std::nth_element(values.begin(), values.begin() + rank, values.end());
@@ -79,7 +107,9 @@ void CoreRemover::rebuild_flat() {
   cv::subtract(mean_, dark_dn_, scratch_);
   cv::Mat low;
   if (options_.flat_highpass_sigma_px > 0.0) {
-    cv::GaussianBlur(scratch_, low, cv::Size(), options_.flat_highpass_sigma_px);
+    const double sigma = options_.flat_highpass_sigma_px;
+    const int k = 2 * static_cast<int>(std::ceil(2.5 * sigma)) + 1;
+    cv::GaussianBlur(scratch_, low, cv::Size(k, k), sigma);
   } else {
     const cv::Mat inside = scratch_ >= options_.min_flat_signal_dn;
     low = cv::Mat(scratch_.size(), CV_32F, cv::mean(scratch_, inside));
@@ -90,6 +120,7 @@ void CoreRemover::rebuild_flat() {
   cv::divide(scratch_, low, flat_);
   flat_.setTo(1.0F, dim);
   cv::max(flat_, 0.2, flat_);  // a dead spot must not blow up to a bright one
+  cv::divide(1.0, flat_, inverse_flat_);
 }
 
 }  // namespace endoscan::pcle

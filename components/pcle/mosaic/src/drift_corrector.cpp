@@ -1,6 +1,9 @@
 #include "endoscan/pcle/drift_corrector.hpp"
 
+#include <opencv2/imgproc.hpp>
+
 #include <algorithm>
+#include <utility>
 #include <cmath>
 #include <limits>
 
@@ -39,7 +42,9 @@ void DriftCorrector::maybe_add(const PreparedFrame& frame, cv::Point2d position_
     return;
   }
   // Deep copies: the caller's buffers are reused for the next frame.
-  keyframes_.push_back({{frame.full.clone(), frame.half.clone()}, position_px, index});
+  PreparedFrame copy{frame.full.clone(), {}};
+  cv::pyrDown(copy.full, copy.half);  // kept: relocalise() searches keyframes coarsely
+  keyframes_.push_back({std::move(copy), position_px, index});
 }
 
 DriftObservation DriftCorrector::observe(const FrameRegistrar& registrar,
@@ -53,8 +58,8 @@ DriftObservation DriftCorrector::observe(const FrameRegistrar& registrar,
                     : -1;
   if (k >= 0 && d <= options_.max_offset_px) {
     const Keyframe& key = keyframes_[static_cast<std::size_t>(k)];
-    const PairMatch m = registrar.match(frame, key.frame, position_px - key.position_px,
-                                        options_.search_px);
+    // Drift is small (max_correction_px): the fine search, which follows its peak, covers it.
+    const PairMatch m = registrar.match(frame, key.frame, position_px - key.position_px, 0);
     const cv::Point2d error = key.position_px + m.offset_px - position_px;
     if (registrar.confident(m) && m.ncc >= options_.min_ncc &&
         std::hypot(error.x, error.y) <= options_.max_correction_px) {

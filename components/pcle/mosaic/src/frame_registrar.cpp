@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace endoscan::pcle {
 namespace {
@@ -30,15 +31,26 @@ void FrameRegistrar::prepare(const cv::Mat& core_removed, PreparedFrame& out) co
   if (options_.normalise_sigma_px <= 0.0) {
     core_removed.copyTo(out.full);
   } else {
-    // The low-pass is smooth: a quarter-resolution blur, bilinearly enlarged, costs a
-    // fraction of a full-resolution one with a 120-tap kernel.
-    cv::resize(core_removed, small_, cv::Size(), 0.25, 0.25, cv::INTER_AREA);
-    cv::GaussianBlur(small_, small_, cv::Size(), options_.normalise_sigma_px / 4.0);
+    // The low-pass is smooth: an eighth-resolution blur (+-2.5 sigma), bilinearly enlarged,
+    // costs a fraction of a full-resolution one with a 120-tap kernel.
+    constexpr double kScale = 0.125;
+    const double sigma = options_.normalise_sigma_px * kScale;
+    const int k = 2 * static_cast<int>(std::ceil(2.5 * sigma)) + 1;
+    cv::resize(core_removed, small_, cv::Size(), kScale, kScale, cv::INTER_AREA);
+    cv::GaussianBlur(small_, small_, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE);
     cv::resize(small_, low_, core_removed.size(), 0, 0, cv::INTER_LINEAR);
     cv::max(low_, 1.0, low_);  // the dark outside of the disc
     cv::divide(core_removed, low_, out.full, 100.0);
   }
-  cv::pyrDown(out.full, out.half);
+  out.half.release();  // built by the coarse search, which few frames need
+}
+
+const cv::Mat& FrameRegistrar::half_of(const PreparedFrame& frame, cv::Mat& scratch) {
+  if (!frame.half.empty()) {
+    return frame.half;
+  }
+  cv::pyrDown(frame.full, scratch);
+  return scratch;
 }
 
 bool FrameRegistrar::is_dark(const cv::Mat& raw) const {
@@ -96,14 +108,15 @@ cv::Point FrameRegistrar::coarse(const PreparedFrame& current, const PreparedFra
                              static_cast<int>(std::lround((template_tl.y + predicted_px.y) / 2)));
   const cv::Rect window =
       cv::Rect(expected_h.x - sh, expected_h.y - sh, th + 2 * sh, th + 2 * sh) &
-      bounds_of(reference.half);
+      bounds_of(half_of(reference, reference_half_));
   const cv::Point fallback(static_cast<int>(std::lround(predicted_px.x)),
                            static_cast<int>(std::lround(predicted_px.y)));
   if (window.width < th + 2 || window.height < th + 2) {
     return fallback;
   }
   cv::Mat score;
-  cv::matchTemplate(reference.half(window), current.half(cv::Rect(tl_h, cv::Size(th, th))),
+  cv::matchTemplate(half_of(reference, reference_half_)(window),
+                    half_of(current, current_half_)(cv::Rect(tl_h, cv::Size(th, th))),
                     score, cv::TM_CCOEFF_NORMED);
   cv::Point peak;
   cv::minMaxLoc(score, nullptr, nullptr, nullptr, &peak);
@@ -112,94 +125,222 @@ cv::Point FrameRegistrar::coarse(const PreparedFrame& current, const PreparedFra
 
 PairMatch FrameRegistrar::fine(const cv::Mat& current, const cv::Mat& reference,
                                cv::Point template_tl, cv::Point offset_px) const {
-  // Hill-climb: a peak on the border of the searched square may not be the peak, so the
-  // square is moved onto it (a poor prediction costs a few more small searches).
-  PairMatch m;
-  cv::Point offset = offset_px;
-  for (int attempt = 0; attempt <= options_.fine_recentre_steps; ++attempt) {
-    bool on_border = false;
-    m = fine_once(current, reference, template_tl, offset, &on_border);
-    if (!m.found || !on_border) {
+  const int t = options_.template_px;
+  NccSurface& surface = surface_;
+  surface.reset(current(cv::Rect(template_tl, cv::Size(t, t))), reference, template_tl,
+                offset_px, options_.fine_max_travel_px + 2);
+  // Hill-climb over whole pixels: a smooth NCC surface needs a dozen or two evaluations
+  // where an exhaustive search over the same travel would take hundreds.
+  cv::Point peak = offset_px;
+  double peak_ncc = surface.at(peak);
+  for (int step = 0; step < 4 * options_.fine_max_travel_px; ++step) {
+    cv::Point best = peak;
+    double best_ncc = peak_ncc;
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        const double v = surface.at(peak + cv::Point(dx, dy));
+        if (v > best_ncc) {
+          best = peak + cv::Point(dx, dy);
+          best_ncc = v;
+        }
+      }
+    }
+    if (best == peak) {
       break;
     }
-    offset = cv::Point(static_cast<int>(std::lround(m.offset_px.x)),
-                       static_cast<int>(std::lround(m.offset_px.y)));
+    peak = best;
+    peak_ncc = best_ncc;
   }
-  return m;
-}
-
-PairMatch FrameRegistrar::fine_once(const cv::Mat& current, const cv::Mat& reference,
-                                    cv::Point template_tl, cv::Point offset_px,
-                                    bool* on_border) const {
-  const int t = options_.template_px;
-  const int r = options_.fine_search_px;
-  const int f = r + 2;  // +2: the sharpness ring around any peak
-  const cv::Point expected = template_tl + offset_px;
-  const cv::Rect wanted(expected.x - f, expected.y - f, t + 2 * f, t + 2 * f);
-  const cv::Rect window = wanted & bounds_of(reference);
   PairMatch m;
-  if (window.width < t + 5 || window.height < t + 5) {
+  const cv::Point travel = peak - offset_px;
+  if (!std::isfinite(peak_ncc) || std::max(std::abs(travel.x), std::abs(travel.y)) >
+                                      options_.fine_max_travel_px) {
+    return m;  // off the reference, or no peak near the start
+  }
+  const auto at = [&](int dx, int dy) { return surface.at(peak + cv::Point(dx, dy)); };
+  const double ring = (at(-2, 0) + at(2, 0) + at(0, -2) + at(0, 2)) / 4.0;
+  if (!std::isfinite(ring)) {
     return m;
   }
-  cv::Mat& score = score_;
-  cv::matchTemplate(reference(window), current(cv::Rect(template_tl, cv::Size(t, t))), score,
-                    cv::TM_CCOEFF_NORMED);
-  // The peak is searched only over the fine radius; the outer ring serves the sharpness.
-  const cv::Rect inner = cv::Rect(2, 2, score.cols - 4, score.rows - 4);
-  double peak_ncc = 0.0;
-  cv::Point peak;
-  cv::minMaxLoc(score(inner), nullptr, &peak_ncc, nullptr, &peak);
-  *on_border = window == wanted && (peak.x == 0 || peak.y == 0 || peak.x == inner.width - 1 ||
-                                    peak.y == inner.height - 1);
-  peak += inner.tl();
-  const auto at = [&score](int x, int y) { return static_cast<double>(score.at<float>(y, x)); };
-  const double sub_x = parabola_peak(at(peak.x - 1, peak.y), peak_ncc, at(peak.x + 1, peak.y));
-  const double sub_y = parabola_peak(at(peak.x, peak.y - 1), peak_ncc, at(peak.x, peak.y + 1));
-  const double ring = (at(peak.x - 2, peak.y) + at(peak.x + 2, peak.y) +
-                       at(peak.x, peak.y - 2) + at(peak.x, peak.y + 2)) / 4.0;
-  const cv::Point whole = window.tl() + peak - template_tl;
   m.found = true;
   m.ncc = peak_ncc;
   m.sharpness = peak_ncc - ring;
-  m.offset_px = cv::Point2d(whole.x + sub_x, whole.y + sub_y);
+  m.offset_px = cv::Point2d(peak.x + parabola_peak(at(-1, 0), peak_ncc, at(1, 0)),
+                            peak.y + parabola_peak(at(0, -1), peak_ncc, at(0, 1)));
   return m;
 }
 
+void NccSurface::reset(const cv::Mat& templ, const cv::Mat& reference, cv::Point template_tl,
+                       cv::Point centre, int radius) {
+  templ.convertTo(zero_mean_, CV_32F);
+  const double mean = cv::mean(zero_mean_)[0];
+  zero_mean_ -= mean;
+  norm_ = std::sqrt(zero_mean_.dot(zero_mean_));
+  reference_ = reference;
+  template_tl_ = template_tl;
+  centre_ = centre;
+  radius_ = radius;
+  const int side = 2 * radius + 1;
+  values_.assign(static_cast<std::size_t>(side) * side, std::numeric_limits<double>::quiet_NaN());
+}
+
+double NccSurface::at(cv::Point offset) {
+  const cv::Point rel = offset - centre_ + cv::Point(radius_, radius_);
+  const int side = 2 * radius_ + 1;
+  if (rel.x < 0 || rel.y < 0 || rel.x >= side || rel.y >= side) {
+    return -std::numeric_limits<double>::infinity();
+  }
+  double& slot = values_[static_cast<std::size_t>(rel.y) * side + rel.x];
+  if (std::isnan(slot)) {
+    slot = evaluate(template_tl_ + offset);
+  }
+  return slot;
+}
+
+double NccSurface::evaluate(cv::Point window_tl) const {
+  const cv::Rect window(window_tl, zero_mean_.size());
+  if ((window & cv::Rect(0, 0, reference_.cols, reference_.rows)) != window || norm_ <= 0.0) {
+    return -std::numeric_limits<double>::infinity();
+  }
+  // One pass: the template is zero-mean, so the numerator needs no window mean.
+  double tw = 0.0;
+  double w = 0.0;
+  double ww = 0.0;
+  for (int y = 0; y < window.height; ++y) {
+    const float* r = reference_.ptr<float>(window.y + y) + window.x;
+    const float* t = zero_mean_.ptr<float>(y);
+    float row_tw = 0.0F;
+    float row_w = 0.0F;
+    float row_ww = 0.0F;
+    for (int x = 0; x < window.width; ++x) {
+      row_tw += t[x] * r[x];
+      row_w += r[x];
+      row_ww += r[x] * r[x];
+    }
+    tw += row_tw;
+    w += row_w;
+    ww += row_ww;
+  }
+  const double var = ww - w * w / static_cast<double>(zero_mean_.total());
+  return var > 0.0 ? tw / (norm_ * std::sqrt(var)) : 0.0;
+}
+
+namespace {
+
+/// Sums over the template that the Lucas-Kanade steps reuse.
+struct TemplateSums {
+  double mean = 0.0;
+  double sd = 0.0;
+  double gx = 0.0;   ///< sum of the x gradient
+  double gy = 0.0;
+  double gxt = 0.0;  ///< sum of x gradient times template
+  double gyt = 0.0;
+};
+
+/// Sums over the reference sampled (bilinearly) under the template at a sub-pixel origin.
+struct WarpSums {
+  double w = 0.0;
+  double ww = 0.0;
+  double gxw = 0.0;
+  double gyw = 0.0;
+};
+
+TemplateSums template_sums(const cv::Mat& templ, const cv::Mat& gx, const cv::Mat& gy) {
+  TemplateSums s;
+  double tt = 0.0;
+  for (int y = 0; y < templ.rows; ++y) {
+    const auto* t = templ.ptr<float>(y);
+    const auto* ax = gx.ptr<float>(y);
+    const auto* ay = gy.ptr<float>(y);
+    for (int x = 0; x < templ.cols; ++x) {
+      s.mean += t[x];
+      tt += static_cast<double>(t[x]) * t[x];
+      s.gx += ax[x];
+      s.gy += ay[x];
+      s.gxt += static_cast<double>(ax[x]) * t[x];
+      s.gyt += static_cast<double>(ay[x]) * t[x];
+    }
+  }
+  const double n = static_cast<double>(templ.total());
+  s.mean /= n;
+  s.sd = std::sqrt(std::max(0.0, tt / n - s.mean * s.mean));
+  return s;
+}
+
+/// One pass: bilinear sampling fused with the four sums (getRectSubPix + meanStdDev + two
+/// dot products cost three times as much). False if the window leaves the reference.
+bool warp_sums(const cv::Mat& reference, cv::Point2d origin, const cv::Mat& gx,
+               const cv::Mat& gy, WarpSums* out) {
+  const int x0 = static_cast<int>(std::floor(origin.x));
+  const int y0 = static_cast<int>(std::floor(origin.y));
+  if (x0 < 0 || y0 < 0 || x0 + gx.cols + 1 > reference.cols || y0 + gx.rows + 1 > reference.rows) {
+    return false;
+  }
+  const auto fx = static_cast<float>(origin.x - x0);
+  const auto fy = static_cast<float>(origin.y - y0);
+  const float a00 = (1.0F - fx) * (1.0F - fy);
+  const float a01 = fx * (1.0F - fy);
+  const float a10 = (1.0F - fx) * fy;
+  const float a11 = fx * fy;
+  WarpSums s;
+  for (int y = 0; y < gx.rows; ++y) {
+    const float* r0 = reference.ptr<float>(y0 + y) + x0;
+    const float* r1 = reference.ptr<float>(y0 + y + 1) + x0;
+    const auto* ax = gx.ptr<float>(y);
+    const auto* ay = gy.ptr<float>(y);
+    float w = 0.0F;
+    float ww = 0.0F;
+    float gxw = 0.0F;
+    float gyw = 0.0F;
+    for (int x = 0; x < gx.cols; ++x) {
+      const float v = a00 * r0[x] + a01 * r0[x + 1] + a10 * r1[x] + a11 * r1[x + 1];
+      w += v;
+      ww += v * v;
+      gxw += ax[x] * v;
+      gyw += ay[x] * v;
+    }
+    s.w += w;
+    s.ww += ww;
+    s.gxw += gxw;
+    s.gyw += gyw;
+  }
+  *out = s;
+  return true;
+}
+
+}  // namespace
+
 cv::Point2d FrameRegistrar::refine(const cv::Mat& templ, const cv::Mat& reference,
                                    cv::Point template_tl, cv::Point2d offset_px) const {
-  cv::Mat gx;
-  cv::Mat gy;
-  cv::Scharr(templ, gx, CV_32F, 1, 0, 1.0 / 32.0);
-  cv::Scharr(templ, gy, CV_32F, 0, 1, 1.0 / 32.0);
-  const double hxx = gx.dot(gx);
-  const double hxy = gx.dot(gy);
-  const double hyy = gy.dot(gy);
+  cv::Scharr(templ, gx_, CV_32F, 1, 0, 1.0 / 32.0);
+  cv::Scharr(templ, gy_, CV_32F, 0, 1, 1.0 / 32.0);
+  const double hxx = gx_.dot(gx_);
+  const double hxy = gx_.dot(gy_);
+  const double hyy = gy_.dot(gy_);
   const double det = hxx * hyy - hxy * hxy;
   if (det <= 1e-9 * (hxx * hyy + 1e-12)) {
     return offset_px;
   }
-  cv::Scalar t_mean;
-  cv::Scalar t_sd;
-  cv::meanStdDev(templ, t_mean, t_sd);
-  const double half = (templ.cols - 1) / 2.0;
+  const TemplateSums t = template_sums(templ, gx_, gy_);
+  const double n = static_cast<double>(templ.total());
   cv::Point2d d = offset_px;
-  cv::Mat warped;
-  cv::Mat error;
   for (int i = 0; i < options_.refine_iterations; ++i) {
-    const cv::Point2f centre(static_cast<float>(template_tl.x + d.x + half),
-                             static_cast<float>(template_tl.y + d.y + half));
-    cv::getRectSubPix(reference, templ.size(), centre, warped, CV_32F);
-    cv::Scalar w_mean;
-    cv::Scalar w_sd;
-    cv::meanStdDev(warped, w_mean, w_sd);
-    if (w_sd[0] <= 1e-6) {
+    WarpSums w;
+    if (!warp_sums(reference, cv::Point2d(template_tl.x + d.x, template_tl.y + d.y), gx_, gy_,
+                   &w)) {
       return offset_px;
     }
-    const double gain = t_sd[0] / w_sd[0];
-    warped.convertTo(error, CV_32F, gain, t_mean[0] - gain * w_mean[0]);
-    error -= templ;
-    const double bx = gx.dot(error);
-    const double by = gy.dot(error);
+    const double w_mean = w.w / n;
+    const double w_var = w.ww / n - w_mean * w_mean;
+    if (w_var <= 1e-12) {
+      return offset_px;
+    }
+    // The error image is gain * warped + bias - template, with gain and bias matching the
+    // template's mean and contrast; its dot products follow from the sums.
+    const double gain = t.sd / std::sqrt(w_var);
+    const double bias = t.mean - gain * w_mean;
+    const double bx = gain * w.gxw + bias * t.gx - t.gxt;
+    const double by = gain * w.gyw + bias * t.gy - t.gyt;
     const cv::Point2d step((hyy * bx - hxy * by) / det, (hxx * by - hxy * bx) / det);
     d -= step;
     if (std::hypot(step.x, step.y) < options_.refine_stop_px) {

@@ -27,6 +27,19 @@ void MosaicCanvas::build_mask() {
       row[x] = static_cast<float>(std::clamp((radius - r) / feather, 0.0, 1.0));
     }
   }
+  spans_.assign(static_cast<std::size_t>(h), {0, 0});
+  for (int y = 0; y < h; ++y) {
+    const auto* row = mask_.ptr<float>(y);
+    int x0 = 0;
+    int x1 = w;
+    while (x0 < w && row[x0] <= 0.0F) {
+      ++x0;
+    }
+    while (x1 > x0 && row[x1 - 1] <= 0.0F) {
+      --x1;
+    }
+    spans_[static_cast<std::size_t>(y)] = {x0, x1};
+  }
 }
 
 void MosaicCanvas::clear() {
@@ -53,16 +66,33 @@ bool MosaicCanvas::add(const cv::Mat& frame, cv::Point2d position_px) {
   const double left = box_left();
   const double top = box_top();
   const cv::Point whole(static_cast<int>(std::floor(left)), static_cast<int>(std::floor(top)));
-  // Canvas pixel i of the frame's box shows frame coordinate i - fraction.
-  const cv::Matx23d shift(1, 0, -(left - whole.x), 0, 1, -(top - whole.y));
-  cv::warpAffine(frame, shifted_, shift, frame.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
-                 cv::BORDER_REPLICATE);
-  cv::Mat sum_roi = sum_(cv::Rect(whole, mask_.size()));
-  cv::Mat weight_roi = weight_(cv::Rect(whole, mask_.size()));
-  cv::accumulateProduct(shifted_, mask_, sum_roi);
-  weight_roi += mask_;
+  blend(frame, whole, static_cast<float>(left - whole.x), static_cast<float>(top - whole.y));
   ++frames_;
   return true;
+}
+
+void MosaicCanvas::blend(const cv::Mat& frame, cv::Point whole, float fx, float fy) {
+  // Canvas pixel (x, y) of the frame's box shows the frame at (x - fx, y - fy): a bilinear
+  // blend of four pixels, fused with the weighting and only over the disc's span of each
+  // row (a quarter of the square is outside it). One pass instead of warp + two adds.
+  const float w11 = (1.0F - fx) * (1.0F - fy);
+  const float w01 = fx * (1.0F - fy);
+  const float w10 = (1.0F - fx) * fy;
+  const float w00 = fx * fy;
+  for (int y = 0; y < mask_.rows; ++y) {
+    const auto [x0, x1] = spans_[static_cast<std::size_t>(y)];
+    const float* row = frame.ptr<float>(y);
+    const float* above = frame.ptr<float>(std::max(0, y - 1));
+    const float* m = mask_.ptr<float>(y);
+    float* sum = sum_.ptr<float>(whole.y + y) + whole.x;
+    float* weight = weight_.ptr<float>(whole.y + y) + whole.x;
+    for (int x = x0; x < x1; ++x) {
+      const int xl = std::max(0, x - 1);
+      const float v = w11 * row[x] + w01 * row[xl] + w10 * above[x] + w00 * above[xl];
+      sum[x] += m[x] * v;
+      weight[x] += m[x];
+    }
+  }
 }
 
 void MosaicCanvas::ensure_contains(const cv::Rect& roi) {
@@ -70,11 +100,14 @@ void MosaicCanvas::ensure_contains(const cv::Rect& roi) {
   if ((roi & canvas) == roi) {
     return;
   }
-  const int m = std::max(0, options_.growth_margin_px);
-  const int grow_left = roi.x < 0 ? -roi.x + m : 0;
-  const int grow_top = roi.y < 0 ? -roi.y + m : 0;
-  const int grow_right = roi.br().x > canvas.br().x ? roi.br().x - canvas.br().x + m : 0;
-  const int grow_bottom = roi.br().y > canvas.br().y ? roi.br().y - canvas.br().y + m : 0;
+  // Growing copies the whole canvas: by half its size at least, so the copies cost O(1)
+  // per frame however far the probe travels.
+  const int mx = std::max(std::max(0, options_.growth_margin_px), sum_.cols / 2);
+  const int my = std::max(std::max(0, options_.growth_margin_px), sum_.rows / 2);
+  const int grow_left = roi.x < 0 ? -roi.x + mx : 0;
+  const int grow_top = roi.y < 0 ? -roi.y + my : 0;
+  const int grow_right = roi.br().x > canvas.br().x ? roi.br().x - canvas.br().x + mx : 0;
+  const int grow_bottom = roi.br().y > canvas.br().y ? roi.br().y - canvas.br().y + my : 0;
   cv::Mat sum;
   cv::Mat weight;
   cv::copyMakeBorder(sum_, sum, grow_top, grow_bottom, grow_left, grow_right,

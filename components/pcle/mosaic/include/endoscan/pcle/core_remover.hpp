@@ -31,7 +31,7 @@ struct CoreRemoverOptions {
   double flat_highpass_sigma_px = 3.0;
   int flat_min_frames = 24;  ///< before this many learnt frames, kGaussian is used instead
   int flat_window_frames = 256;     ///< running mean over about this many learnt frames
-  int flat_update_every = 8;        ///< the flat field is rebuilt every this many frames
+  int flat_update_every = 16;       ///< the flat field is rebuilt every this many frames
   /// Detector dark level, DN, subtracted before the division (a dark level divided by the
   /// flat field would be a honeycomb of its own). < 0: estimated as the dark_percentile of
   /// the running mean, i.e. from the dark outside of the bundle's disc.
@@ -67,6 +67,8 @@ class CoreRemover {
   void learn(const cv::Mat& blurred);
   void rebuild_flat();
   double estimate_dark() const;
+  void blur(const cv::Mat& in, cv::Mat& out) const;
+  void divide_flat(const cv::Mat& blurred, cv::Mat& out) const;
 
   CoreRemoverOptions options_;
   cv::Mat raw_f_;
@@ -75,6 +77,7 @@ class CoreRemover {
   cv::Mat scratch_;
   float dark_dn_ = 0.0F;
   cv::Mat flat_;
+  cv::Mat inverse_flat_;
   int learnt_frames_ = 0;
 };
 

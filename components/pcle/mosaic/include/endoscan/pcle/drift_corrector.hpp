@@ -15,11 +15,10 @@ struct DriftCorrectorOptions {
   double keyframe_spacing_px = 40.0;  ///< a new keyframe when none is this close
   int min_age_frames = 60;            ///< younger keyframes are the path just travelled
   double max_offset_px = 120.0;       ///< keyframes farther from the estimate are not tried
-  int search_px = 6;                  ///< drift searched for around the prediction
   double min_ncc = 0.7;               ///< a loop closure must be better than a plain match
-  double gain = 0.2;                  ///< share of the discrepancy corrected per closure
+  double gain = 0.35;                 ///< share of the discrepancy corrected per closure
   double max_correction_px = 5.0;     ///< larger discrepancies are taken as false matches
-  int check_every_frames = 2;         ///< closure attempts on every n-th frame (cost)
+  int check_every_frames = 4;         ///< closure attempts on every n-th frame (cost)
   std::size_t max_keyframes = 1024;   ///< memory cap (~0.36 MB per 300x300 keyframe)
 };
 

@@ -5,14 +5,16 @@
 
 #include <opencv2/core.hpp>
 
+#include <vector>
+
 namespace endoscan::pcle {
 
 /// Defaults for 300x300 frames at 80 Hz (probe speeds up to ~3 mm/s, 10 px per frame).
 struct FrameRegistrarOptions {
   int template_px = 96;         ///< square template; must fit, with the offset, inside the disc
   int search_px = 24;           ///< search radius around the prediction (searched at half res)
-  int fine_search_px = 2;       ///< full-resolution NCC search around the coarse peak
-  int fine_recentre_steps = 3;  ///< times the fine search follows a peak on its border
+  int fine_search_px = 2;       ///< searches no wider than this skip the coarse stage
+  int fine_max_travel_px = 8;   ///< the full-resolution hill-climb may go this far from its start
   int refine_iterations = 4;    ///< Lucas-Kanade steps after the NCC peak (0: parabola only)
   double refine_stop_px = 0.005;  ///< stop refining when a step is smaller than this
   /// Frames are divided by their own low-pass at this sigma before matching, so coarse
@@ -28,8 +30,8 @@ struct FrameRegistrarOptions {
   double max_offset_px = 130.0;
 };
 
-/// A frame ready for matching (CV_32F, locally normalised, mean ~100) with its
-/// half-resolution copy for the coarse search.
+/// A frame ready for matching (CV_32F, locally normalised, mean ~100) and, optionally, its
+/// half-resolution copy for the coarse search (built on the fly when empty).
 struct PreparedFrame {
   cv::Mat full;
   cv::Mat half;
@@ -45,10 +47,32 @@ struct PairMatch {
   double sharpness = 0.0;  ///< ncc minus the mean NCC 2 px from the peak
 };
 
+/// Zero-mean NCC of a template at whole-pixel offsets in a reference, each offset computed
+/// once on demand (a hill-climb revisits its neighbours). Scratch of FrameRegistrar.
+class NccSurface {
+ public:
+  void reset(const cv::Mat& templ, const cv::Mat& reference, cv::Point template_tl,
+             cv::Point centre, int radius);
+  /// NCC at an offset within radius of centre; -inf off the reference or beyond the radius.
+  double at(cv::Point offset);
+
+ private:
+  double evaluate(cv::Point window_tl) const;
+
+  cv::Mat zero_mean_;
+  double norm_ = 0.0;
+  cv::Mat reference_;
+  cv::Point template_tl_;
+  cv::Point centre_;
+  int radius_ = 0;
+  std::vector<double> values_;
+};
+
 /// Registers a frame against a reference frame (the previous frame, a recent reference or
 /// an earlier keyframe) given a predicted offset. A template from the middle of the overlap
-/// is located by OpenCV's TM_CCOEFF_NORMED (zero-mean NCC) first at half resolution over
-/// +-search_px, then at full resolution over +-fine_search_px; the integer peak is refined
+/// is located by zero-mean NCC, at half resolution over +-search_px by OpenCV's
+/// TM_CCOEFF_NORMED when the prediction is poor, then at full resolution by a hill-climb
+/// from the (coarse or predicted) offset; the integer peak is refined
 /// by a 2D parabola and then by inverse-compositional Lucas-Kanade steps with gain and offset
 /// normalisation, which removes the parabola's pixel-locking bias (it would accumulate over
 /// hundreds of frames moving at constant speed). Also judges frames: dark (out of contact)
@@ -57,8 +81,7 @@ class FrameRegistrar {
  public:
   explicit FrameRegistrar(const FrameRegistrarOptions& options = {});
 
-  /// Normalises a core-removed CV_32FC1 frame into out (never aliasing it) and builds the
-  /// half-resolution copy.
+  /// Normalises a core-removed CV_32FC1 frame into out (never aliasing it).
   void prepare(const cv::Mat& core_removed, PreparedFrame& out) const;
 
   /// Matches current against reference around predicted_px; search_px < 0 takes the
@@ -77,13 +100,18 @@ class FrameRegistrar {
                    cv::Point template_tl, cv::Point2d predicted_px, int search_px) const;
   PairMatch fine(const cv::Mat& current, const cv::Mat& reference, cv::Point template_tl,
                  cv::Point offset_px) const;
-  PairMatch fine_once(const cv::Mat& current, const cv::Mat& reference, cv::Point template_tl,
-                      cv::Point offset_px, bool* on_border) const;
   cv::Point2d refine(const cv::Mat& templ, const cv::Mat& reference, cv::Point template_tl,
                      cv::Point2d offset_px) const;
 
   FrameRegistrarOptions options_;
-  mutable cv::Mat score_;  ///< scratch: matchTemplate's result
+  mutable cv::Mat score_;  ///< scratch: matchTemplate's result (coarse search)
+  mutable NccSurface surface_;
+  static const cv::Mat& half_of(const PreparedFrame& frame, cv::Mat& scratch);
+
+  mutable cv::Mat reference_half_;  ///< scratch: half-resolution copies for coarse()
+  mutable cv::Mat current_half_;
+  mutable cv::Mat gx_;     ///< scratch: template gradients for refine()
+  mutable cv::Mat gy_;
   mutable cv::Mat small_;  ///< scratch: the quarter-resolution low-pass
   mutable cv::Mat low_;
 };

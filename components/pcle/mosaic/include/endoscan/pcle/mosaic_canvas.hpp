@@ -4,6 +4,9 @@
 
 #include <opencv2/core.hpp>
 
+#include <utility>
+#include <vector>
+
 namespace endoscan::pcle {
 
 /// Canvas geometry and feathering. Defaults: a 300 px frame whose disc (the bundle's image
@@ -45,12 +48,13 @@ class MosaicCanvas {
  private:
   void build_mask();
   void ensure_contains(const cv::Rect& roi);  ///< roi in canvas pixels
+  void blend(const cv::Mat& frame, cv::Point whole, float fx, float fy);
 
   MosaicCanvasOptions options_;
   cv::Mat mask_;
   cv::Mat sum_;
   cv::Mat weight_;
-  cv::Mat shifted_;
+  std::vector<std::pair<int, int>> spans_;  ///< per mask row: [first, last) non-zero column
   cv::Point2d origin_px_;
   int frames_ = 0;
 };
