@@ -27,10 +27,14 @@ void MosaicCanvas::build_mask() {
       row[x] = static_cast<float>(std::clamp((radius - r) / feather, 0.0, 1.0));
     }
   }
+  // Row 0 and column 0 have no neighbour above or left to interpolate from: they weigh
+  // nothing (a disc that fills the frame loses one pixel at its rim).
+  mask_.row(0).setTo(0.0F);
+  mask_.col(0).setTo(0.0F);
   spans_.assign(static_cast<std::size_t>(h), {0, 0});
-  for (int y = 0; y < h; ++y) {
+  for (int y = 1; y < h; ++y) {
     const auto* row = mask_.ptr<float>(y);
-    int x0 = 0;
+    int x0 = 1;
     int x1 = w;
     while (x0 < w && row[x0] <= 0.0F) {
       ++x0;
@@ -82,13 +86,15 @@ void MosaicCanvas::blend(const cv::Mat& frame, cv::Point whole, float fx, float 
   for (int y = 0; y < mask_.rows; ++y) {
     const auto [x0, x1] = spans_[static_cast<std::size_t>(y)];
     const float* row = frame.ptr<float>(y);
-    const float* above = frame.ptr<float>(std::max(0, y - 1));
+    if (x0 >= x1) {
+      continue;
+    }
+    const float* above = frame.ptr<float>(y - 1);  // spans_ keep row 0 and column 0 out
     const float* m = mask_.ptr<float>(y);
     float* sum = sum_.ptr<float>(whole.y + y) + whole.x;
     float* weight = weight_.ptr<float>(whole.y + y) + whole.x;
     for (int x = x0; x < x1; ++x) {
-      const int xl = std::max(0, x - 1);
-      const float v = w11 * row[x] + w01 * row[xl] + w10 * above[x] + w00 * above[xl];
+      const float v = w11 * row[x] + w01 * row[x - 1] + w10 * above[x] + w00 * above[x - 1];
       sum[x] += m[x] * v;
       weight[x] += m[x];
     }
