@@ -4,6 +4,7 @@
 #   build/bin/endoscan topic echo /PSM1/operating_state
 #   build/bin/endoscan topic echo /probe/marker_status
 #   build/bin/endoscan topic hz /pcle/image             (80 Hz, from the sim's frame server)
+#   build/bin/endoscan topic echo /mosaic/info          (the mosaic of /pcle/image, 5 Hz)
 #   build/bin/endoscan topic hz /surface/points   (latched: built once at start, and again
 #                                                  on each /surface/trigger or ScanRequest
 #                                                  with COMMAND_RECONSTRUCT)
@@ -26,3 +27,7 @@ processes:
     components:
       - component: pcle_bridge
         params: ../config/pcle/pcle_bridge.yaml
+  - name: mosaicker
+    components:
+      - component: mosaicker
+        params: ../config/pcle/mosaicker.yaml

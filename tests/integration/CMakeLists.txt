@@ -5,13 +5,14 @@ file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(integration_tests ${test_sources})
 find_package(OpenCV REQUIRED COMPONENTS imgcodecs videoio)
 target_link_libraries(integration_tests PRIVATE endoscan_core endoscan_sim opencv_imgcodecs opencv_videoio endoscan_test_support
-  endoscan_stereo_component endoscan_sim_component endoscan_marker_calibration endoscan_pose_msgs
+  endoscan_stereo_component endoscan_sim_component endoscan_marker_calibration endoscan_pose_msgs endoscan_pcle_mosaic endoscan_pcle_mosaicker_component
   GTest::gtest_main endoscan_warnings)
 target_compile_definitions(integration_tests PRIVATE
   ENDOSCAN_EXE="$<TARGET_FILE:endoscan>"
   WIRE_PEER_EXE="$<TARGET_FILE:wire_peer>"
   TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-  ENDOSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  ENDOSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  ENDOSCAN_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 add_dependencies(integration_tests endoscan wire_peer)
 include(GoogleTest)
 # The transport round trips move 1.2 MB frames over shared memory alone; beside the stereo

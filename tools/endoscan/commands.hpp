@@ -24,5 +24,7 @@ void add_calibrate_marker_subcommands(CLI::App* calibrate, Action* action);
 bool parse_board(const std::string& text, int* cols, int* rows);
 void add_stereo_command(CLI::App& app, Action* action);
 void add_evaluate_command(CLI::App& app, Action* action);
+/// `mosaic`: the offline mosaic and track of a directory of pCLE frames or a video.
+void add_mosaic_command(CLI::App& app, Action* action);
 
 }  // namespace endoscan::cli

@@ -3,6 +3,7 @@
 #include "demo/listener.hpp"
 #include "demo/talker.hpp"
 #include "marker_tracker_component.hpp"
+#include "mosaicker_component.hpp"
 #include "pcle_bridge_component.hpp"
 #include "sim_component.hpp"
 #include "stereo_camera_component.hpp"
@@ -27,6 +28,8 @@ const core::ComponentRegistry& component_registry() {
         "marker_tracker", "probe pose from the marker on the left image: blobs, Lucas-Kanade, EPnP"));
     components.add(core::make_component_info<pcle::PcleBridgeComponent>(
         "pcle_bridge", "endomicroscope frame server (TCP) -> /pcle/image, reconnecting with backoff"));
+    components.add(core::make_component_info<pcle::MosaickerComponent>(
+        "mosaicker", "pCLE mosaic: /pcle/image -> /mosaic/shift (80 Hz), /mosaic/image, /mosaic/info"));
     return components;
   }();
   return registry;

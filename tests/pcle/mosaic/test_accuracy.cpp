@@ -48,7 +48,7 @@ Accuracy run(const FramePath& path, const FrameMaker& maker, const MosaickerOpti
       continue;
     }
     ++acc.valid;
-    acc.corrected += step.drift_corrected ? 1 : 0;
+    acc.corrected += step.loop_closure ? 1 : 0;
     const cv::Point2d truth = path[i] - start;
     const double err = std::hypot(step.x_px - truth.x, step.y_px - truth.y);
     sum_sq += err * err;
@@ -206,6 +206,32 @@ TEST_F(MosaicAccuracy, NaiveConsecutiveRegistrationDriftsAndOursDoesNot) {
   // round off); with the honeycomb it locks to zero shift (rms 177 px); ours 0.16 / 0.64 px.
   EXPECT_LT(ours.rms_px * 3.0, naive_plain.rms_px);
   EXPECT_LT(ours.max_px * 2.0, naive_honeycomb.max_px);
+}
+
+// MosaicShift's contract: dx, dy are what registration measured; loop closures move x, y
+// only, and from the first one on drift_corrected says x, y are no longer the sum of dx, dy.
+TEST_F(MosaicAccuracy, ClosuresMoveThePositionNotTheIncrements) {
+  const FramePath path = test::raster_path();
+  Mosaicker mosaicker;
+  cv::Point2d summed;
+  bool closed = false;
+  int closures = 0;
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    const MosaicStep step = mosaicker.process(honeycomb_->frame(path[i], static_cast<int>(i)),
+                                              static_cast<std::int64_t>(i));
+    ASSERT_TRUE(step.valid) << "frame " << i;
+    summed += cv::Point2d(step.dx_px, step.dy_px);
+    closed = closed || step.loop_closure;
+    closures += step.loop_closure ? 1 : 0;
+    EXPECT_EQ(step.drift_corrected, closed) << "frame " << i;
+    if (!closed) {
+      EXPECT_NEAR(step.x_px, summed.x, 1e-9);
+      EXPECT_NEAR(step.y_px, summed.y, 1e-9);
+    }
+  }
+  EXPECT_GT(closures, 10);
+  EXPECT_GT(std::hypot(summed.x - mosaicker.position_px().x, summed.y - mosaicker.position_px().y),
+            0.05);
 }
 
 TEST_F(MosaicAccuracy, CanvasCoversThePathAndMatchesTheTexture) {

@@ -97,7 +97,8 @@ double CoreRemover::estimate_dark() const {
     }
   }
   const auto rank = static_cast<std::ptrdiff_t>(
-      std::clamp(options_.dark_percentile, 0.0, 100.0) / 100.0 * (values.size() - 1));
+      std::clamp(options_.dark_percentile, 0.0, 100.0) / 100.0 *
+      static_cast<double>(values.size() - 1));
   std::nth_element(values.begin(), values.begin() + rank, values.end());
   return values[static_cast<std::size_t>(rank)];
 }

@@ -52,6 +52,7 @@ void Mosaicker::reset() {
   reference_slot_ = -1;
   position_px_ = velocity_px_ = cv::Point2d();
   lost_ = false;
+  drift_applied_ = false;
   tracked_frames_ = 0;
   frame_index_ = 0;
 }
@@ -202,19 +203,26 @@ bool Mosaicker::register_frame(MosaicStep& step) {
   return true;
 }
 
-void Mosaicker::accept(MosaicStep& step, cv::Point2d position_px) {
-  cv::Point2d position = position_px;
-  if (options_.drift_correction) {
-    const DriftObservation obs = drift_.observe(registrar_, current_, position, step.frame_index);
-    if (obs.matched) {
-      position += obs.correction_px;
-      for (HistoryEntry& h : history_) {
-        h.position_px += obs.correction_px;  // later offsets build on corrected references
-      }
-      step.drift_corrected = true;
-    }
+cv::Point2d Mosaicker::close_loop(MosaicStep& step, cv::Point2d position_px) {
+  if (!options_.drift_correction) {
+    return {};
   }
-  const cv::Point2d increment = position - position_px_;
+  const DriftObservation obs = drift_.observe(registrar_, current_, position_px, step.frame_index);
+  if (!obs.matched) {
+    return {};
+  }
+  for (HistoryEntry& h : history_) {
+    h.position_px += obs.correction_px;  // later offsets build on corrected references
+  }
+  step.loop_closure = true;
+  drift_applied_ = true;
+  return obs.correction_px;
+}
+
+void Mosaicker::accept(MosaicStep& step, cv::Point2d position_px) {
+  // The increment is what registration measured; a loop closure moves the position only.
+  const cv::Point2d increment = position_px - position_px_;
+  const cv::Point2d position = position_px + close_loop(step, position_px);
   velocity_px_ = lost_ ? cv::Point2d() : increment;
   tracked_frames_ = lost_ ? 1 : tracked_frames_ + 1;
   position_px_ = position;
@@ -227,6 +235,7 @@ void Mosaicker::accept(MosaicStep& step, cv::Point2d position_px) {
   step.dy_px = increment.y;
   step.x_px = position.x;
   step.y_px = position.y;
+  step.drift_corrected = drift_applied_;
   remember(position);
 }
 

@@ -35,12 +35,15 @@ struct MosaicStep {
   bool valid = false;
   MosaicStatus status = MosaicStatus::kBadInput;
   std::string message;          ///< empty when ok; otherwise what happened and what to do
-  double dx_px = 0.0;           ///< change since the last valid frame
+  double dx_px = 0.0;           ///< measured by registration since the last valid frame
   double dy_px = 0.0;
-  double x_px = 0.0;            ///< cumulative (held at the last valid value when invalid)
+  double x_px = 0.0;            ///< cumulative, with loop closures (held when invalid)
   double y_px = 0.0;
   double ncc = 0.0;             ///< zero-mean NCC of the registration (0 when none)
-  bool drift_corrected = false; ///< a loop closure moved the position on this frame
+  bool loop_closure = false;    ///< a loop closure moved the position on this frame
+  /// x_px, y_px include loop-closure corrections: they are no longer the sum of the
+  /// increments dx_px, dy_px (MosaicShift's drift_corrected). Stays true in the region.
+  bool drift_corrected = false;
   std::int64_t stamp_ns = 0;
   std::int64_t frame_index = 0; ///< frames seen in this region, bad ones included
 };
@@ -100,6 +103,7 @@ class Mosaicker {
   MosaicStep start(MosaicStep step);
   bool register_frame(MosaicStep& step);
   void accept(MosaicStep& step, cv::Point2d position_px);
+  cv::Point2d close_loop(MosaicStep& step, cv::Point2d position_px);
   int choose_reference(cv::Point2d predicted_px) const;
   int sticky_reference(cv::Point2d predicted_px) const;
   void remember(cv::Point2d position_px);
@@ -124,6 +128,7 @@ class Mosaicker {
   cv::Point2d position_px_;    ///< last valid position
   cv::Point2d velocity_px_;    ///< last incremental shift, for the prediction
   bool lost_ = false;
+  bool drift_applied_ = false;  ///< some loop closure has moved this region's positions
   int tracked_frames_ = 0;     ///< valid frames in a row: the prediction is good from 2 on
   std::int64_t frame_index_ = 0;
 };
