@@ -234,6 +234,36 @@ TEST_F(MosaicAccuracy, ClosuresMoveThePositionNotTheIncrements) {
             0.05);
 }
 
+// The real bundle's honeycomb: a 300x300 window of tissue_paper_back.tif (the real bundle
+// with no sample), fixed to the frame, over the moving texture. Its cores and their varied
+// transmission are the real ones, at the real image's spacing.
+TEST_F(MosaicAccuracy, RealBundleHoneycombIsRemoved) {
+  const std::string dir = std::string(ENDOSCAN_SHARED_DIR) + "/data/fibre-bundle/";
+  cv::Mat back = cv::imread(dir + "tissue_paper_back.tif", cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(back.empty());
+  cv::Mat response;
+  back(cv::Rect(back.cols / 2 - 150, back.rows / 2 - 150, 300, 300)).convertTo(response, CV_32F);
+  response /= cv::mean(response)[0];
+  const FrameMaker real(test::load_tissue_texture(ENDOSCAN_SHARED_DIR), response);
+  const FramePath path = test::spiral_path();
+  MosaickerOptions options;
+  const Accuracy flat = run(path, real, options);
+  options.core.method = CoreRemovalMethod::kGaussian;
+  const Accuracy gaussian = run(path, real, options);
+  options.core.method = CoreRemovalMethod::kNone;
+  const Accuracy none = run(path, real, options);
+  print("spiral, real honeycomb, flat field", flat);
+  print("spiral, real honeycomb, gaussian", gaussian);
+  print("spiral, real honeycomb, none", none);
+  // Measured (Release): flat field rms 0.19, max 0.59 px; gaussian 0.49, 1.67 px; none
+  // locks to zero shift (rms 246 px). An estimate of the dark level from the darkest 2 % of
+  // pixels, which a window inside the disc does not have, made the flat field fail here.
+  EXPECT_EQ(flat.valid, flat.frames);
+  EXPECT_LE(flat.max_px, 1.0);
+  EXPECT_LT(flat.max_px, gaussian.max_px);
+  EXPECT_LT(flat.rms_px * 100.0, none.rms_px);
+}
+
 TEST_F(MosaicAccuracy, CanvasCoversThePathAndMatchesTheTexture) {
   const FramePath path = test::spiral_path();
   Mosaicker mosaicker;

@@ -86,8 +86,7 @@ double CoreRemover::estimate_dark() const {
   if (options_.dark_level_dn >= 0.0) {
     return options_.dark_level_dn;
   }
-  // Every 4th pixel of every 4th row: the percentile of 5600 values is as good and 16
-  // times cheaper.
+  // Every 4th pixel of every 4th row: 5600 values are as good and 16 times cheaper.
   std::vector<float> values;
   values.reserve(mean_.total() / 16 + 1);
   for (int y = 0; y < mean_.rows; y += 4) {
@@ -96,11 +95,21 @@ double CoreRemover::estimate_dark() const {
       values.push_back(row[x]);
     }
   }
-  const auto rank = static_cast<std::ptrdiff_t>(
-      std::clamp(options_.dark_percentile, 0.0, 100.0) / 100.0 *
-      static_cast<double>(values.size() - 1));
-  std::nth_element(values.begin(), values.begin() + rank, values.end());
-  return values[static_cast<std::size_t>(rank)];
+  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), middle, values.end());
+  const float median = *middle;
+  // The dark outside of the disc, if the frame shows one: pixels far below the median. A
+  // window inside the disc has none, and its darkest pixels (between cores) are signal.
+  const auto dark_end = std::partition(values.begin(), middle, [&](float v) {
+    return v < static_cast<float>(options_.dark_fraction) * median;
+  });
+  const auto dark_count = static_cast<double>(dark_end - values.begin());
+  if (dark_count < options_.min_dark_share * static_cast<double>(values.size())) {
+    return 0.0;
+  }
+  const auto dark_middle = values.begin() + static_cast<std::ptrdiff_t>(dark_count / 2);
+  std::nth_element(values.begin(), dark_middle, dark_end);
+  return *dark_middle;
 }
 
 void CoreRemover::rebuild_flat() {

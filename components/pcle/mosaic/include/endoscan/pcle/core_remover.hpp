@@ -33,10 +33,13 @@ struct CoreRemoverOptions {
   int flat_window_frames = 256;     ///< running mean over about this many learnt frames
   int flat_update_every = 16;       ///< the flat field is rebuilt every this many frames
   /// Detector dark level, DN, subtracted before the division (a dark level divided by the
-  /// flat field would be a honeycomb of its own). < 0: estimated as the dark_percentile of
-  /// the running mean, i.e. from the dark outside of the bundle's disc.
+  /// flat field would be a honeycomb of its own). < 0: estimated from the running mean as
+  /// the median of its pixels below dark_fraction of its median (the dark outside of the
+  /// bundle's disc), if they are at least min_dark_share of the frame; else 0 (a frame
+  /// inside the disc shows no dark, and its darkest pixels, between cores, are signal).
   double dark_level_dn = -1.0;
-  double dark_percentile = 2.0;
+  double dark_fraction = 0.25;
+  double min_dark_share = 0.02;
   double min_flat_signal_dn = 4.0;  ///< dimmer running mean (outside the disc): left as is
 };
 
