@@ -24,6 +24,8 @@ set(INTEROP_IDL_TYPES
   geometry_msgs/msg/Pose
   geometry_msgs/msg/PoseStamped
   sensor_msgs/msg/Image
+  endoscan_msgs/msg/MosaicShift
+  endoscan_msgs/msg/MosaicInfo
 )
 set(INTEROP_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/cyclone_gen)
 

@@ -5,18 +5,24 @@
  *
  *   cyclone_peer recv --domain D --timeout-ms T [--topics-from fastdds|cyclone]
  *   cyclone_peer send --domain D --duration-ms T
- *   common option:  [--trace VERBOSITY]   (Cyclone tracing to stderr, e.g. config, fine)
+ *   common options: [--messages pose-image|mosaic]  (default pose-image)
+ *                   [--trace VERBOSITY]   (Cyclone tracing to stderr, e.g. config, fine)
  *
- * recv waits for one PoseStamped and one Image on the from_fastdds topics,
+ * --messages picks the message set: "pose-image" is one PoseStamped and one
+ * Image (rt/interop/from_<sender>/pose, .../image), "mosaic" one
+ * endoscan_msgs MosaicShift and one MosaicInfo (rt/mosaic/shift,
+ * rt/mosaic/info, the same topics in both directions).
+ *
+ * recv waits for one sample of each type in the set, sent from Fast DDS,
  * checks every field (every pixel) against interop_samples.h and prints one
  * line per topic on stdout: "OK pose", "MISMATCH image: <field> ...",
- * "TIMEOUT pose: ...". Exit 0 = both intact, 1 = a mismatch (wins over a
+ * "TIMEOUT shift: ...". Exit 0 = all intact, 1 = a mismatch (wins over a
  * timeout), 2 = a topic never arrived, 3 = usage or DDS setup error.
  * "--topics-from cyclone" reads the from_cyclone topics instead and expects
  * frame_id "cyclone": a self-test against "cyclone_peer send".
  *
- * send publishes pose and image on the from_cyclone topics at 20 Hz with
- * frame_id "cyclone" until the duration has elapsed, then exits 0.
+ * send publishes the set on the from_cyclone topics at 20 Hz with frame_id
+ * "cyclone" until the duration has elapsed, then exits 0.
  *
  * Topics use the ROS 2 DDS type names and the ROS 2 default QoS (reliable,
  * volatile, keep last 10); traffic is confined to 127.0.0.1 (see
@@ -30,6 +36,8 @@
 #include <string.h>
 
 #include "dds/dds.h"
+#include "endoscan_msgs/msg/MosaicInfo.h"
+#include "endoscan_msgs/msg/MosaicShift.h"
 #include "geometry_msgs/msg/PoseStamped.h"
 #include "sensor_msgs/msg/Image.h"
 
@@ -40,26 +48,38 @@ enum { EXIT_INTACT = 0, EXIT_MISMATCH = 1, EXIT_TIMEOUT = 2, EXIT_SETUP = 3 };
 #define PUBLISH_PERIOD DDS_MSECS(50) /* 20 Hz */
 #define WHY_LEN 256
 
+/* Every message type the peer speaks; indexes TYPES[] and direction.topic[]. */
+enum msg_kind { KIND_POSE, KIND_IMAGE, KIND_SHIFT, KIND_INFO, KIND_COUNT };
+
+/* A message set is exchanged as a whole: recv waits for each of its types. */
+#define SET_SIZE 2
+static const enum msg_kind SET_POSE_IMAGE[SET_SIZE] = { KIND_POSE, KIND_IMAGE };
+static const enum msg_kind SET_MOSAIC[SET_SIZE] = { KIND_SHIFT, KIND_INFO };
+
 struct options {
   bool send;
   int domain;
   int64_t ms;             /* recv: timeout, send: duration */
   bool from_cyclone;      /* recv only: self-test topics */
+  const enum msg_kind *set; /* SET_POSE_IMAGE or SET_MOSAIC */
   const char *trace;      /* Cyclone Tracing/Verbosity, NULL = off */
 };
 
 /* Names of one direction (from_fastdds or from_cyclone). */
 struct direction {
-  const char *pose_topic;
-  const char *image_topic;
+  const char *topic[KIND_COUNT];
   const char *frame_id;
 };
 
 static const struct direction FROM_FASTDDS = {
-  INTEROP_TOPIC_FROM_FASTDDS_POSE, INTEROP_TOPIC_FROM_FASTDDS_IMAGE, INTEROP_FRAME_ID_FASTDDS
+  { INTEROP_TOPIC_FROM_FASTDDS_POSE, INTEROP_TOPIC_FROM_FASTDDS_IMAGE, INTEROP_TOPIC_MOSAIC_SHIFT,
+    INTEROP_TOPIC_MOSAIC_INFO },
+  INTEROP_FRAME_ID_FASTDDS
 };
 static const struct direction FROM_CYCLONE = {
-  INTEROP_TOPIC_FROM_CYCLONE_POSE, INTEROP_TOPIC_FROM_CYCLONE_IMAGE, INTEROP_FRAME_ID_CYCLONE
+  { INTEROP_TOPIC_FROM_CYCLONE_POSE, INTEROP_TOPIC_FROM_CYCLONE_IMAGE, INTEROP_TOPIC_MOSAIC_SHIFT,
+    INTEROP_TOPIC_MOSAIC_INFO },
+  INTEROP_FRAME_ID_CYCLONE
 };
 
 /* ------------------------------------------------------------------ setup */
@@ -67,8 +87,9 @@ static const struct direction FROM_CYCLONE = {
 static void usage(void)
 {
   fprintf(stderr,
-          "usage: cyclone_peer recv --domain D --timeout-ms T [--topics-from fastdds|cyclone] [--trace V]\n"
-          "       cyclone_peer send --domain D --duration-ms T [--trace V]\n");
+          "usage: cyclone_peer recv --domain D --timeout-ms T [--topics-from fastdds|cyclone]\n"
+          "                         [--messages pose-image|mosaic] [--trace V]\n"
+          "       cyclone_peer send --domain D --duration-ms T [--messages pose-image|mosaic] [--trace V]\n");
 }
 
 static bool parse_int(const char *s, long long lo, long long hi, long long *out)
@@ -94,6 +115,8 @@ static bool parse_option(struct options *o, const char *name, const char *val, b
   } else if (!o->send && strcmp(name, "--topics-from") == 0 &&
              (strcmp(val, "fastdds") == 0 || strcmp(val, "cyclone") == 0)) {
     o->from_cyclone = strcmp(val, "cyclone") == 0;
+  } else if (strcmp(name, "--messages") == 0 && (strcmp(val, "pose-image") == 0 || strcmp(val, "mosaic") == 0)) {
+    o->set = strcmp(val, "mosaic") == 0 ? SET_MOSAIC : SET_POSE_IMAGE;
   } else if (strcmp(name, "--trace") == 0) {
     o->trace = val;
   } else {
@@ -106,6 +129,7 @@ static bool parse_args(int argc, char **argv, struct options *o)
 {
   bool have_domain = false, have_ms = false;
   memset(o, 0, sizeof(*o));
+  o->set = SET_POSE_IMAGE;
   if (argc < 2 || (strcmp(argv[1], "send") != 0 && strcmp(argv[1], "recv") != 0))
     return false;
   o->send = strcmp(argv[1], "send") == 0;
@@ -230,6 +254,49 @@ static bool mismatch(char *why, const char *fmt, ...)
   return false;
 }
 
+static bool check_string(const char *name, const char *got, const char *want, char *why)
+{
+  if (got == NULL || strcmp(got, want) != 0)
+    return mismatch(why, "%s got \"%s\" expected \"%s\"", name, got ? got : "(null)", want);
+  return true;
+}
+
+static bool check_u64(const char *name, uint64_t got, uint64_t want, char *why)
+{
+  if (got != want)
+    return mismatch(why, "%s got %" PRIu64 " expected %" PRIu64, name, got, want);
+  return true;
+}
+
+static bool check_bool(const char *name, bool got, bool want, char *why)
+{
+  if (got != want)
+    return mismatch(why, "%s got %d expected %d", name, (int)got, (int)want);
+  return true;
+}
+
+struct u32_field { const char *name; uint32_t got, want; };
+struct double_field { const char *name; double got, want; };
+
+static bool check_u32s(const struct u32_field *f, size_t n, char *why)
+{
+  for (size_t i = 0; i < n; i++)
+    if (f[i].got != f[i].want)
+      return mismatch(why, "%s got %" PRIu32 " expected %" PRIu32, f[i].name, f[i].got, f[i].want);
+  return true;
+}
+
+/* Exact comparison on purpose: CDR carries the IEEE-754 bits unchanged. */
+static bool check_doubles(const struct double_field *f, size_t n, const char *prefix, char *why)
+{
+  for (size_t i = 0; i < n; i++)
+    if (f[i].got != f[i].want)
+      return mismatch(why, "%s%s got %.17g expected %.17g", prefix, f[i].name, f[i].got, f[i].want);
+  return true;
+}
+
+#define COUNT(a) (sizeof(a) / sizeof((a)[0]))
+
 static bool check_header(const std_msgs_msg_Header *h, const char *frame_id, char *why)
 {
   if (h->stamp.sec != INTEROP_STAMP_SEC)
@@ -237,30 +304,40 @@ static bool check_header(const std_msgs_msg_Header *h, const char *frame_id, cha
   if (h->stamp.nanosec != INTEROP_STAMP_NANOSEC)
     return mismatch(why, "header.stamp.nanosec got %" PRIu32 " expected %" PRIu32, h->stamp.nanosec,
                     INTEROP_STAMP_NANOSEC);
-  if (h->frame_id == NULL || strcmp(h->frame_id, frame_id) != 0)
-    return mismatch(why, "header.frame_id got \"%s\" expected \"%s\"", h->frame_id ? h->frame_id : "(null)",
-                    frame_id);
-  return true;
+  return check_string("header.frame_id", h->frame_id, frame_id, why);
 }
 
-/* Exact comparison on purpose: CDR carries the IEEE-754 bits unchanged. */
+/* Expected geometry_msgs/Pose values (PoseStamped.pose, MosaicInfo.origin_pose). */
+struct pose_values { double px, py, pz, ox, oy, oz, ow; };
+
+static const struct pose_values POSE_STAMPED_POSE = {
+  INTEROP_POSITION_X, INTEROP_POSITION_Y, INTEROP_POSITION_Z,
+  INTEROP_ORIENTATION_X, INTEROP_ORIENTATION_Y, INTEROP_ORIENTATION_Z, INTEROP_ORIENTATION_W
+};
+static const struct pose_values INFO_ORIGIN_POSE = {
+  INTEROP_INFO_POSITION_X, INTEROP_INFO_POSITION_Y, INTEROP_INFO_POSITION_Z,
+  INTEROP_INFO_ORIENTATION_X, INTEROP_INFO_ORIENTATION_Y, INTEROP_INFO_ORIENTATION_Z, INTEROP_INFO_ORIENTATION_W
+};
+
+/* prefix names the field in a mismatch, e.g. "pose." or "origin_pose.". */
+static bool check_pose_fields(const geometry_msgs_msg_Pose *p, const struct pose_values *w, const char *prefix,
+                              char *why)
+{
+  const struct double_field f[] = {
+    { "position.x", p->position.x, w->px },
+    { "position.y", p->position.y, w->py },
+    { "position.z", p->position.z, w->pz },
+    { "orientation.x", p->orientation.x, w->ox },
+    { "orientation.y", p->orientation.y, w->oy },
+    { "orientation.z", p->orientation.z, w->oz },
+    { "orientation.w", p->orientation.w, w->ow },
+  };
+  return check_doubles(f, COUNT(f), prefix, why);
+}
+
 static bool check_pose(const geometry_msgs_msg_PoseStamped *s, const char *frame_id, char *why)
 {
-  const struct { const char *name; double got, want; } f[] = {
-    { "pose.position.x", s->pose.position.x, INTEROP_POSITION_X },
-    { "pose.position.y", s->pose.position.y, INTEROP_POSITION_Y },
-    { "pose.position.z", s->pose.position.z, INTEROP_POSITION_Z },
-    { "pose.orientation.x", s->pose.orientation.x, INTEROP_ORIENTATION_X },
-    { "pose.orientation.y", s->pose.orientation.y, INTEROP_ORIENTATION_Y },
-    { "pose.orientation.z", s->pose.orientation.z, INTEROP_ORIENTATION_Z },
-    { "pose.orientation.w", s->pose.orientation.w, INTEROP_ORIENTATION_W },
-  };
-  if (!check_header(&s->header, frame_id, why))
-    return false;
-  for (size_t i = 0; i < sizeof(f) / sizeof(f[0]); i++)
-    if (f[i].got != f[i].want)
-      return mismatch(why, "%s got %.17g expected %.17g", f[i].name, f[i].got, f[i].want);
-  return true;
+  return check_header(&s->header, frame_id, why) && check_pose_fields(&s->pose, &POSE_STAMPED_POSE, "pose.", why);
 }
 
 /* Reports the first bad pixel and how many are bad, to tell a shifted or
@@ -281,45 +358,181 @@ static bool check_pixels(const dds_sequence_uint8 *data, char *why)
 
 static bool check_image(const sensor_msgs_msg_Image *s, const char *frame_id, char *why)
 {
-  const struct { const char *name; uint32_t got, want; } f[] = {
+  const struct u32_field f[] = {
     { "height", s->height, INTEROP_IMAGE_HEIGHT },
     { "width", s->width, INTEROP_IMAGE_WIDTH },
     { "is_bigendian", s->is_bigendian, INTEROP_IMAGE_IS_BIGENDIAN },
     { "step", s->step, INTEROP_IMAGE_STEP },
   };
-  if (!check_header(&s->header, frame_id, why))
-    return false;
-  for (size_t i = 0; i < sizeof(f) / sizeof(f[0]); i++)
-    if (f[i].got != f[i].want)
-      return mismatch(why, "%s got %" PRIu32 " expected %" PRIu32, f[i].name, f[i].got, f[i].want);
-  if (s->encoding == NULL || strcmp(s->encoding, INTEROP_IMAGE_ENCODING) != 0)
-    return mismatch(why, "encoding got \"%s\" expected \"%s\"", s->encoding ? s->encoding : "(null)",
-                    INTEROP_IMAGE_ENCODING);
-  return check_pixels(&s->data, why);
+  return check_header(&s->header, frame_id, why) && check_u32s(f, COUNT(f), why) &&
+         check_string("encoding", s->encoding, INTEROP_IMAGE_ENCODING, why) && check_pixels(&s->data, why);
 }
+
+static bool check_shift(const endoscan_msgs_msg_MosaicShift *s, const char *frame_id, char *why)
+{
+  const struct double_field f[] = {
+    { "dx_um", s->dx_um, INTEROP_SHIFT_DX_UM },
+    { "dy_um", s->dy_um, INTEROP_SHIFT_DY_UM },
+    { "x_um", s->x_um, INTEROP_SHIFT_X_UM },
+    { "y_um", s->y_um, INTEROP_SHIFT_Y_UM },
+    { "ncc", s->ncc, INTEROP_SHIFT_NCC },
+  };
+  return check_header(&s->header, frame_id, why) && check_string("region_id", s->region_id, INTEROP_REGION_ID, why) &&
+         check_u64("frame_sequence", s->frame_sequence, INTEROP_SHIFT_FRAME_SEQUENCE, why) &&
+         check_doubles(f, COUNT(f), "", why) && check_bool("valid", s->valid, INTEROP_SHIFT_VALID, why) &&
+         check_bool("drift_corrected", s->drift_corrected, INTEROP_SHIFT_DRIFT_CORRECTED, why);
+}
+
+/* The scalar fields between region_id and frame_count. */
+static bool check_info_geometry(const endoscan_msgs_msg_MosaicInfo *s, char *why)
+{
+  const struct u32_field size[] = {
+    { "width_px", s->width_px, INTEROP_INFO_WIDTH_PX },
+    { "height_px", s->height_px, INTEROP_INFO_HEIGHT_PX },
+  };
+  const struct double_field f[] = {
+    { "um_per_pixel", s->um_per_pixel, INTEROP_INFO_UM_PER_PIXEL },
+    { "origin_x_px", s->origin_x_px, INTEROP_INFO_ORIGIN_X_PX },
+    { "origin_y_px", s->origin_y_px, INTEROP_INFO_ORIGIN_Y_PX },
+    { "extent_x_um", s->extent_x_um, INTEROP_INFO_EXTENT_X_UM },
+    { "extent_y_um", s->extent_y_um, INTEROP_INFO_EXTENT_Y_UM },
+  };
+  return check_u32s(size, COUNT(size), why) && check_doubles(f, COUNT(f), "", why);
+}
+
+static bool check_info(const endoscan_msgs_msg_MosaicInfo *s, const char *frame_id, char *why)
+{
+  return check_header(&s->header, frame_id, why) && check_string("region_id", s->region_id, INTEROP_REGION_ID, why) &&
+         check_info_geometry(s, why) && check_u64("frame_count", s->frame_count, INTEROP_INFO_FRAME_COUNT, why) &&
+         check_bool("origin_pose_known", s->origin_pose_known, INTEROP_INFO_ORIGIN_POSE_KNOWN, why) &&
+         check_pose_fields(&s->origin_pose, &INFO_ORIGIN_POSE, "origin_pose.", why);
+}
+
+/* ------------------------------------------------------------------- fill */
+
+static void fill_header(std_msgs_msg_Header *h, const char *frame_id)
+{
+  h->stamp.sec = INTEROP_STAMP_SEC;
+  h->stamp.nanosec = INTEROP_STAMP_NANOSEC;
+  h->frame_id = (char *)frame_id; /* only read by dds_write */
+}
+
+static void fill_pose_fields(geometry_msgs_msg_Pose *p, const struct pose_values *v)
+{
+  p->position.x = v->px;
+  p->position.y = v->py;
+  p->position.z = v->pz;
+  p->orientation.x = v->ox;
+  p->orientation.y = v->oy;
+  p->orientation.z = v->oz;
+  p->orientation.w = v->ow;
+}
+
+static void fill_pose(geometry_msgs_msg_PoseStamped *s, const char *frame_id)
+{
+  memset(s, 0, sizeof(*s));
+  fill_header(&s->header, frame_id);
+  fill_pose_fields(&s->pose, &POSE_STAMPED_POSE);
+}
+
+/* The pixels live in a static buffer; the sample only borrows it. */
+static void fill_image(sensor_msgs_msg_Image *s, const char *frame_id)
+{
+  static uint8_t pixels[INTEROP_IMAGE_SIZE];
+  memset(s, 0, sizeof(*s));
+  fill_header(&s->header, frame_id);
+  s->height = INTEROP_IMAGE_HEIGHT;
+  s->width = INTEROP_IMAGE_WIDTH;
+  s->encoding = (char *)INTEROP_IMAGE_ENCODING;
+  s->is_bigendian = INTEROP_IMAGE_IS_BIGENDIAN;
+  s->step = INTEROP_IMAGE_STEP;
+  for (size_t i = 0; i < INTEROP_IMAGE_SIZE; i++)
+    pixels[i] = interop_image_pixel(i);
+  s->data._buffer = pixels;
+  s->data._length = s->data._maximum = (uint32_t)INTEROP_IMAGE_SIZE;
+  s->data._release = false;
+}
+
+static void fill_shift(endoscan_msgs_msg_MosaicShift *s, const char *frame_id)
+{
+  memset(s, 0, sizeof(*s));
+  fill_header(&s->header, frame_id);
+  s->region_id = (char *)INTEROP_REGION_ID;
+  s->frame_sequence = INTEROP_SHIFT_FRAME_SEQUENCE;
+  s->dx_um = INTEROP_SHIFT_DX_UM;
+  s->dy_um = INTEROP_SHIFT_DY_UM;
+  s->x_um = INTEROP_SHIFT_X_UM;
+  s->y_um = INTEROP_SHIFT_Y_UM;
+  s->ncc = INTEROP_SHIFT_NCC;
+  s->valid = INTEROP_SHIFT_VALID;
+  s->drift_corrected = INTEROP_SHIFT_DRIFT_CORRECTED;
+}
+
+static void fill_info(endoscan_msgs_msg_MosaicInfo *s, const char *frame_id)
+{
+  memset(s, 0, sizeof(*s));
+  fill_header(&s->header, frame_id);
+  s->region_id = (char *)INTEROP_REGION_ID;
+  s->um_per_pixel = INTEROP_INFO_UM_PER_PIXEL;
+  s->width_px = INTEROP_INFO_WIDTH_PX;
+  s->height_px = INTEROP_INFO_HEIGHT_PX;
+  s->origin_x_px = INTEROP_INFO_ORIGIN_X_PX;
+  s->origin_y_px = INTEROP_INFO_ORIGIN_Y_PX;
+  s->extent_x_um = INTEROP_INFO_EXTENT_X_UM;
+  s->extent_y_um = INTEROP_INFO_EXTENT_Y_UM;
+  s->frame_count = INTEROP_INFO_FRAME_COUNT;
+  s->origin_pose_known = INTEROP_INFO_ORIGIN_POSE_KNOWN;
+  fill_pose_fields(&s->origin_pose, &INFO_ORIGIN_POSE);
+}
+
+/* ------------------------------------------------------------------ types */
+
+/* Storage for one sample of any kind (send side). */
+union any_sample {
+  geometry_msgs_msg_PoseStamped pose;
+  sensor_msgs_msg_Image image;
+  endoscan_msgs_msg_MosaicShift shift;
+  endoscan_msgs_msg_MosaicInfo info;
+};
+
+static bool check_pose_any(const void *s, const char *frame_id, char *why) { return check_pose(s, frame_id, why); }
+static bool check_image_any(const void *s, const char *frame_id, char *why) { return check_image(s, frame_id, why); }
+static bool check_shift_any(const void *s, const char *frame_id, char *why) { return check_shift(s, frame_id, why); }
+static bool check_info_any(const void *s, const char *frame_id, char *why) { return check_info(s, frame_id, why); }
+static void fill_pose_any(union any_sample *s, const char *frame_id) { fill_pose(&s->pose, frame_id); }
+static void fill_image_any(union any_sample *s, const char *frame_id) { fill_image(&s->image, frame_id); }
+static void fill_shift_any(union any_sample *s, const char *frame_id) { fill_shift(&s->shift, frame_id); }
+static void fill_info_any(union any_sample *s, const char *frame_id) { fill_info(&s->info, frame_id); }
+
+struct msg_type {
+  const char *label;                   /* "pose", "image", "shift", "info" */
+  const dds_topic_descriptor_t *gen;   /* idlc's descriptor */
+  const char *ros_type;                /* DDS type name as ROS 2 registers it */
+  bool (*check)(const void *sample, const char *frame_id, char *why);
+  void (*fill)(union any_sample *sample, const char *frame_id);
+};
+
+static const struct msg_type TYPES[KIND_COUNT] = {
+  [KIND_POSE] = { "pose", &geometry_msgs_msg_PoseStamped_desc, INTEROP_TYPE_POSE_STAMPED, check_pose_any,
+                  fill_pose_any },
+  [KIND_IMAGE] = { "image", &sensor_msgs_msg_Image_desc, INTEROP_TYPE_IMAGE, check_image_any, fill_image_any },
+  [KIND_SHIFT] = { "shift", &endoscan_msgs_msg_MosaicShift_desc, INTEROP_TYPE_MOSAIC_SHIFT, check_shift_any,
+                   fill_shift_any },
+  [KIND_INFO] = { "info", &endoscan_msgs_msg_MosaicInfo_desc, INTEROP_TYPE_MOSAIC_INFO, check_info_any,
+                  fill_info_any },
+};
 
 /* -------------------------------------------------------------------- recv */
 
 struct rx_topic {
-  const char *label;      /* "pose" / "image" */
+  const struct msg_type *type;
   const char *topic;
   dds_entity_t reader;
-  bool (*check)(const void *sample, const char *frame_id, char *why);
   unsigned received;      /* valid samples taken */
   bool matched_logged;
   bool ok;                /* all received samples intact */
   char why[WHY_LEN];      /* first mismatch */
 };
-
-static bool check_pose_any(const void *s, const char *frame_id, char *why)
-{
-  return check_pose(s, frame_id, why);
-}
-
-static bool check_image_any(const void *s, const char *frame_id, char *why)
-{
-  return check_image(s, frame_id, why);
-}
 
 /* Matching is logged because its latency is the discovery time, which is
  * what usually fails (or is slow) between implementations. */
@@ -329,7 +542,7 @@ static void log_match(struct rx_topic *t, dds_time_t t0)
   /* Always read: reading resets the status, else the waitset keeps firing. */
   if (dds_get_subscription_matched_status(t->reader, &st) < 0 || t->matched_logged || st.current_count == 0)
     return;
-  fprintf(stderr, "cyclone_peer: %s reader matched %" PRIu32 " writer(s) after %.0f ms\n", t->label,
+  fprintf(stderr, "cyclone_peer: %s reader matched %" PRIu32 " writer(s) after %.0f ms\n", t->type->label,
           st.current_count, ms_since(t0));
   t->matched_logged = true;
 }
@@ -343,9 +556,9 @@ static void take_and_check(struct rx_topic *t, const char *frame_id, dds_time_t 
   while ((n = dds_take(t->reader, samples, info, 1, 1)) > 0) {
     if (info[0].valid_data) {
       char why[WHY_LEN];
-      bool intact = t->check(samples[0], frame_id, why);
+      bool intact = t->type->check(samples[0], frame_id, why);
       if (t->received++ == 0)
-        fprintf(stderr, "cyclone_peer: first %s sample after %.0f ms\n", t->label, ms_since(t0));
+        fprintf(stderr, "cyclone_peer: first %s sample after %.0f ms\n", t->type->label, ms_since(t0));
       if (!intact && t->ok)
         memcpy(t->why, why, sizeof(why));
       t->ok = t->ok && intact;
@@ -361,14 +574,14 @@ static int report(const struct rx_topic *t, int n, int64_t timeout_ms)
   int rc = EXIT_INTACT;
   for (int i = 0; i < n; i++) {
     if (t[i].received == 0) {
-      printf("TIMEOUT %s: no sample on %s within %" PRId64 " ms%s\n", t[i].label, t[i].topic, timeout_ms,
+      printf("TIMEOUT %s: no sample on %s within %" PRId64 " ms%s\n", t[i].type->label, t[i].topic, timeout_ms,
              t[i].matched_logged ? " (writer matched)" : " (no writer matched)");
       rc = rc == EXIT_MISMATCH ? rc : EXIT_TIMEOUT;
     } else if (!t[i].ok) {
-      printf("MISMATCH %s: %s\n", t[i].label, t[i].why);
+      printf("MISMATCH %s: %s\n", t[i].type->label, t[i].why);
       rc = EXIT_MISMATCH;
     } else {
-      printf("OK %s\n", t[i].label);
+      printf("OK %s\n", t[i].type->label);
     }
   }
   fflush(stdout);
@@ -402,83 +615,65 @@ static int receive_until(struct rx_topic *t, int n, dds_entity_t pp, const struc
   return report(t, n, o->ms);
 }
 
+/* Descriptor of the set's i-th type, with its ROS type name. */
+static dds_topic_descriptor_t set_descriptor(const struct options *o, int i)
+{
+  return ros_descriptor(TYPES[o->set[i]].gen, TYPES[o->set[i]].ros_type);
+}
+
+/* One reader per type of the set; false if any could not be created. */
+static bool open_readers(struct rx_topic *t, dds_entity_t pp, const dds_topic_descriptor_t *desc,
+                         const struct direction *dir, const struct options *o)
+{
+  bool ok = true;
+  for (int i = 0; i < SET_SIZE; i++) {
+    t[i] = (struct rx_topic){ .type = &TYPES[o->set[i]], .topic = dir->topic[o->set[i]], .ok = true };
+    t[i].reader = create_endpoint(pp, false, &desc[i], t[i].topic);
+    ok = ok && t[i].reader >= 0;
+  }
+  return ok;
+}
+
 static int run_recv(const struct options *o)
 {
   const struct direction *dir = o->from_cyclone ? &FROM_CYCLONE : &FROM_FASTDDS;
   /* Descriptors live until the domain is deleted below. */
-  const dds_topic_descriptor_t pose_desc = ros_descriptor(&geometry_msgs_msg_PoseStamped_desc, INTEROP_TYPE_POSE_STAMPED);
-  const dds_topic_descriptor_t image_desc = ros_descriptor(&sensor_msgs_msg_Image_desc, INTEROP_TYPE_IMAGE);
+  const dds_topic_descriptor_t desc[SET_SIZE] = { set_descriptor(o, 0), set_descriptor(o, 1) };
   const dds_time_t t0 = dds_time();
   dds_entity_t pp = create_participant(o);
   if (pp < 0)
     return EXIT_SETUP;
-  struct rx_topic t[2] = {
-    { .label = "pose", .topic = dir->pose_topic, .check = check_pose_any, .ok = true,
-      .reader = create_endpoint(pp, false, &pose_desc, dir->pose_topic) },
-    { .label = "image", .topic = dir->image_topic, .check = check_image_any, .ok = true,
-      .reader = create_endpoint(pp, false, &image_desc, dir->image_topic) },
-  };
-  int rc = (t[0].reader < 0 || t[1].reader < 0) ? EXIT_SETUP : receive_until(t, 2, pp, dir, o, t0);
-  fprintf(stderr, "cyclone_peer: recv done after %.0f ms (pose %u, image %u samples)\n", ms_since(t0),
-          t[0].received, t[1].received);
+  struct rx_topic t[SET_SIZE];
+  int rc = open_readers(t, pp, desc, dir, o) ? receive_until(t, SET_SIZE, pp, dir, o, t0) : EXIT_SETUP;
+  fprintf(stderr, "cyclone_peer: recv done after %.0f ms (%s %u, %s %u samples)\n", ms_since(t0), t[0].type->label,
+          t[0].received, t[1].type->label, t[1].received);
   dds_delete(DDS_CYCLONEDDS_HANDLE);
   return rc;
 }
 
 /* -------------------------------------------------------------------- send */
 
-static void fill_header(std_msgs_msg_Header *h, const char *frame_id)
-{
-  h->stamp.sec = INTEROP_STAMP_SEC;
-  h->stamp.nanosec = INTEROP_STAMP_NANOSEC;
-  h->frame_id = (char *)frame_id; /* only read by dds_write */
-}
+struct tx_topic {
+  const struct msg_type *type;
+  dds_entity_t writer;
+  union any_sample sample;
+};
 
-static void fill_pose(geometry_msgs_msg_PoseStamped *s, const char *frame_id)
-{
-  memset(s, 0, sizeof(*s));
-  fill_header(&s->header, frame_id);
-  s->pose.position.x = INTEROP_POSITION_X;
-  s->pose.position.y = INTEROP_POSITION_Y;
-  s->pose.position.z = INTEROP_POSITION_Z;
-  s->pose.orientation.x = INTEROP_ORIENTATION_X;
-  s->pose.orientation.y = INTEROP_ORIENTATION_Y;
-  s->pose.orientation.z = INTEROP_ORIENTATION_Z;
-  s->pose.orientation.w = INTEROP_ORIENTATION_W;
-}
-
-/* pixels must hold INTEROP_IMAGE_SIZE bytes; the sample only borrows it. */
-static void fill_image(sensor_msgs_msg_Image *s, const char *frame_id, uint8_t *pixels)
-{
-  memset(s, 0, sizeof(*s));
-  fill_header(&s->header, frame_id);
-  s->height = INTEROP_IMAGE_HEIGHT;
-  s->width = INTEROP_IMAGE_WIDTH;
-  s->encoding = (char *)INTEROP_IMAGE_ENCODING;
-  s->is_bigendian = INTEROP_IMAGE_IS_BIGENDIAN;
-  s->step = INTEROP_IMAGE_STEP;
-  for (size_t i = 0; i < INTEROP_IMAGE_SIZE; i++)
-    pixels[i] = interop_image_pixel(i);
-  s->data._buffer = pixels;
-  s->data._length = s->data._maximum = (uint32_t)INTEROP_IMAGE_SIZE;
-  s->data._release = false;
-}
-
-static void log_pub_match(dds_entity_t wr, const char *label, dds_time_t t0)
+static void log_pub_match(const struct tx_topic *t, dds_time_t t0)
 {
   dds_publication_matched_status_t st;
-  if (dds_get_publication_matched_status(wr, &st) == 0 && st.current_count_change != 0)
-    fprintf(stderr, "cyclone_peer: %s writer now matches %" PRIu32 " reader(s) after %.0f ms\n", label,
+  if (dds_get_publication_matched_status(t->writer, &st) == 0 && st.current_count_change != 0)
+    fprintf(stderr, "cyclone_peer: %s writer now matches %" PRIu32 " reader(s) after %.0f ms\n", t->type->label,
             st.current_count, ms_since(t0));
 }
 
 /* A failed write is reported but not fatal: with nobody listening there is
  * nothing to fail, and a slow reader only costs that sample. */
-static void write_logged(dds_entity_t wr, const void *sample, const char *label, unsigned *errors)
+static void write_logged(const struct tx_topic *t, unsigned *errors)
 {
-  dds_return_t rc = dds_write(wr, sample);
+  dds_return_t rc = dds_write(t->writer, &t->sample);
   if (rc < 0 && (*errors)++ < 5)
-    fprintf(stderr, "cyclone_peer: write %s: %s\n", label, dds_strretcode(rc));
+    fprintf(stderr, "cyclone_peer: write %s: %s\n", t->type->label, dds_strretcode(rc));
 }
 
 /* Absolute deadlines keep the 20 Hz rate free of drift; 0.10 has no
@@ -490,41 +685,49 @@ static void sleep_until(dds_time_t t)
     dds_sleepfor(d);
 }
 
-static void publish_until(dds_entity_t pose_wr, dds_entity_t image_wr, int64_t duration_ms, dds_time_t t0)
+static void publish_until(const struct tx_topic *t, int n, int64_t duration_ms, dds_time_t t0)
 {
-  static uint8_t pixels[INTEROP_IMAGE_SIZE];
-  geometry_msgs_msg_PoseStamped pose;
-  sensor_msgs_msg_Image image;
   unsigned count = 0, errors = 0;
-  fill_pose(&pose, INTEROP_FRAME_ID_CYCLONE);
-  fill_image(&image, INTEROP_FRAME_ID_CYCLONE, pixels);
   for (dds_time_t next = t0; next < t0 + DDS_MSECS(duration_ms); next += PUBLISH_PERIOD, count++) {
-    log_pub_match(pose_wr, "pose", t0);
-    log_pub_match(image_wr, "image", t0);
-    write_logged(pose_wr, &pose, "pose", &errors);
-    write_logged(image_wr, &image, "image", &errors);
+    for (int i = 0; i < n; i++) {
+      log_pub_match(&t[i], t0);
+      write_logged(&t[i], &errors);
+    }
     sleep_until(next + PUBLISH_PERIOD);
   }
-  fprintf(stderr, "cyclone_peer: sent %u pose+image pairs in %.0f ms, %u write errors\n", count, ms_since(t0),
-          errors);
+  fprintf(stderr, "cyclone_peer: sent %u %s+%s pairs in %.0f ms, %u write errors\n", count, t[0].type->label,
+          t[1].type->label, ms_since(t0), errors);
+}
+
+/* One writer and one filled sample per type of the set; false if a writer
+ * could not be created. */
+static bool open_writers(struct tx_topic *t, dds_entity_t pp, const dds_topic_descriptor_t *desc,
+                         const struct options *o)
+{
+  bool ok = true;
+  for (int i = 0; i < SET_SIZE; i++) {
+    t[i].type = &TYPES[o->set[i]];
+    t[i].writer = create_endpoint(pp, true, &desc[i], FROM_CYCLONE.topic[o->set[i]]);
+    t[i].type->fill(&t[i].sample, FROM_CYCLONE.frame_id);
+    ok = ok && t[i].writer >= 0;
+  }
+  return ok;
 }
 
 static int run_send(const struct options *o)
 {
-  const dds_topic_descriptor_t pose_desc = ros_descriptor(&geometry_msgs_msg_PoseStamped_desc, INTEROP_TYPE_POSE_STAMPED);
-  const dds_topic_descriptor_t image_desc = ros_descriptor(&sensor_msgs_msg_Image_desc, INTEROP_TYPE_IMAGE);
+  const dds_topic_descriptor_t desc[SET_SIZE] = { set_descriptor(o, 0), set_descriptor(o, 1) };
+  struct tx_topic t[SET_SIZE];
   const dds_time_t t0 = dds_time();
   dds_entity_t pp = create_participant(o);
   if (pp < 0)
     return EXIT_SETUP;
-  dds_entity_t pose_wr = create_endpoint(pp, true, &pose_desc, FROM_CYCLONE.pose_topic);
-  dds_entity_t image_wr = create_endpoint(pp, true, &image_desc, FROM_CYCLONE.image_topic);
   int rc = EXIT_SETUP;
-  if (pose_wr >= 0 && image_wr >= 0) {
-    publish_until(pose_wr, image_wr, o->ms, t0);
+  if (open_writers(t, pp, desc, o)) {
+    publish_until(t, SET_SIZE, o->ms, t0);
     /* Let reliable readers catch up on the last samples before we vanish. */
-    dds_wait_for_acks(pose_wr, DDS_MSECS(500));
-    dds_wait_for_acks(image_wr, DDS_MSECS(500));
+    for (int i = 0; i < SET_SIZE; i++)
+      dds_wait_for_acks(t[i].writer, DDS_MSECS(500));
     rc = EXIT_INTACT;
   }
   dds_delete(DDS_CYCLONEDDS_HANDLE);

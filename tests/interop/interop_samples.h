@@ -13,6 +13,9 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#ifndef __cplusplus
+#include <stdbool.h> /* true/false below; C++ has them built in */
+#endif
 
 #ifdef __cplusplus
 extern "C" {
@@ -23,16 +26,22 @@ extern "C" {
 #define INTEROP_TOPIC_FROM_FASTDDS_IMAGE "rt/interop/from_fastdds/image"
 #define INTEROP_TOPIC_FROM_CYCLONE_POSE  "rt/interop/from_cyclone/pose"
 #define INTEROP_TOPIC_FROM_CYCLONE_IMAGE "rt/interop/from_cyclone/image"
+/* The mosaic messages use their real topics (ARCHITECTURE.md section 5) in
+ * both directions; header.frame_id tells the sender apart. */
+#define INTEROP_TOPIC_MOSAIC_SHIFT "rt/mosaic/shift"
+#define INTEROP_TOPIC_MOSAIC_INFO  "rt/mosaic/info"
 
 /* DDS type names as ROS 2 (rmw_fastrtps / rmw_cyclonedds) register them. */
 #define INTEROP_TYPE_POSE_STAMPED "geometry_msgs::msg::dds_::PoseStamped_"
 #define INTEROP_TYPE_IMAGE        "sensor_msgs::msg::dds_::Image_"
+#define INTEROP_TYPE_MOSAIC_SHIFT "endoscan_msgs::msg::dds_::MosaicShift_"
+#define INTEROP_TYPE_MOSAIC_INFO  "endoscan_msgs::msg::dds_::MosaicInfo_"
 
 /* header.frame_id tells which implementation sent the sample. */
 #define INTEROP_FRAME_ID_FASTDDS "fastdds"
 #define INTEROP_FRAME_ID_CYCLONE "cyclone"
 
-/* header.stamp, same for pose and image. */
+/* header.stamp, same for every message. */
 #define INTEROP_STAMP_SEC     ((int32_t)1234567)
 #define INTEROP_STAMP_NANOSEC ((uint32_t)890123456u)
 
@@ -55,6 +64,39 @@ extern "C" {
 #define INTEROP_IMAGE_IS_BIGENDIAN ((uint8_t)0u)
 #define INTEROP_IMAGE_STEP         ((uint32_t)300u)
 #define INTEROP_IMAGE_SIZE         ((size_t)INTEROP_IMAGE_STEP * INTEROP_IMAGE_HEIGHT)
+
+/* MosaicShift and MosaicInfo: every field non-zero and distinct from its
+ * neighbours, so a swapped, dropped or misaligned field changes a value.
+ * The uint64 values have a different byte in each position (byte order and
+ * the high 32 bits show). The booleans differ from each other, so swapping
+ * them shows; a dropped boolean shifts what follows. */
+#define INTEROP_REGION_ID "region_7"
+#define INTEROP_SHIFT_FRAME_SEQUENCE ((uint64_t)0x0123456789ABCDEFull)
+#define INTEROP_SHIFT_DX_UM 1.25
+#define INTEROP_SHIFT_DY_UM (-2.5)
+#define INTEROP_SHIFT_X_UM 123.456
+#define INTEROP_SHIFT_Y_UM (-654.321)
+#define INTEROP_SHIFT_NCC 0.875
+#define INTEROP_SHIFT_VALID true
+#define INTEROP_SHIFT_DRIFT_CORRECTED false
+
+#define INTEROP_INFO_UM_PER_PIXEL 0.6875
+#define INTEROP_INFO_WIDTH_PX ((uint32_t)1234u)
+#define INTEROP_INFO_HEIGHT_PX ((uint32_t)987u)
+#define INTEROP_INFO_ORIGIN_X_PX 617.25
+#define INTEROP_INFO_ORIGIN_Y_PX 493.75
+#define INTEROP_INFO_EXTENT_X_UM 2345.5
+#define INTEROP_INFO_EXTENT_Y_UM 1876.125
+#define INTEROP_INFO_FRAME_COUNT ((uint64_t)0x1122334455667788ull)
+#define INTEROP_INFO_ORIGIN_POSE_KNOWN true
+/* origin_pose: other values than PoseStamped's, unit quaternion (2,3,5,7)/sqrt(87). */
+#define INTEROP_INFO_POSITION_X 0.012
+#define INTEROP_INFO_POSITION_Y (-0.034)
+#define INTEROP_INFO_POSITION_Z 0.056
+#define INTEROP_INFO_ORIENTATION_X 0.21442250696755896
+#define INTEROP_INFO_ORIENTATION_Y 0.3216337604513384
+#define INTEROP_INFO_ORIENTATION_Z 0.5360562674188973
+#define INTEROP_INFO_ORIENTATION_W 0.7504787743864564
 
 /* Pixel i of the image. The row term (i/300) breaks the period-256 pattern
  * of i*7, so a shifted or reordered row changes the content. */
