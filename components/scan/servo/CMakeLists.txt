@@ -12,4 +12,5 @@ add_library(endoscan_servo STATIC
 target_include_directories(endoscan_servo PUBLIC include PRIVATE src)
 target_link_libraries(endoscan_servo
   PUBLIC Eigen3::Eigen endoscan_status
+  PRIVATE endoscan_scan_checks
   PRIVATE endoscan_warnings)

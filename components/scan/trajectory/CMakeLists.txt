@@ -7,11 +7,11 @@ add_library(endoscan_trajectory STATIC
   src/coverage.cpp
   src/global_trajectory.cpp
   src/local_trajectory.cpp
-  src/option_checks.cpp
   src/start_pose.cpp
   src/surface_patch.cpp
   src/waypoint.cpp)
 target_include_directories(endoscan_trajectory PUBLIC include PRIVATE src)
 target_link_libraries(endoscan_trajectory
   PUBLIC Eigen3::Eigen endoscan_status
+  PRIVATE endoscan_scan_checks
   PRIVATE endoscan_warnings)

@@ -1,34 +1,24 @@
 #pragma once
 /// @file safety_checks.hpp
-/// Option and input checks of the safety supervisor (private to the library). Its own
-/// namespace, so that linking it beside endoscan_trajectory's helpers cannot clash.
+/// The safety supervisor's checks: the scanning libraries' shared ones, with "safety" as the
+/// owner named in range messages.
 
-#include "endoscan/core/status.hpp"
-
-#include <Eigen/Geometry>
-
-#include <cstdint>
-#include <string>
+#include "endoscan/scan/checks.hpp"
 
 namespace endoscan::scan::safety_detail {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDegToRad = kPi / 180.0;
-constexpr double kMmToM = 1e-3;
-constexpr double kMsToNs = 1e6;
+using detail::fixed;
+using detail::kDegToRad;
+using detail::kMmToM;
+using detail::kMsToNs;
+using detail::kPi;
+using detail::ms;
+using detail::rigid_pose_problem;
 
 /// Ok if lo <= value <= hi (and finite); otherwise "safety: <field> = v is outside lo-hi unit".
-core::Status check_range(const char* field, double value, double lo, double hi,
-                         const char* unit);
-
-/// Empty if the pose is finite and its linear part a proper rotation (within 1e-6),
-/// otherwise what is wrong with it.
-std::string rigid_pose_problem(const Eigen::Isometry3d& pose);
-
-/// The value with `decimals` decimals, for messages.
-std::string fixed(double value, int decimals = 2);
-
-/// A duration in ns as milliseconds with one decimal, for messages.
-std::string ms(std::int64_t duration_ns);
+inline core::Status check_range(const char* field, double value, double lo, double hi,
+                                const char* unit) {
+  return detail::check_range("safety", field, value, lo, hi, unit);
+}
 
 }  // namespace endoscan::scan::safety_detail

@@ -53,7 +53,7 @@ Status WaypointFollower::sample(double t_s, FollowerSample* out) const {
   if (out == nullptr) return Status::error("waypoint follower: no output given (out is null)");
   if (poses_.empty()) return Status::error("waypoint follower: no path (call set_path() first)");
   if (!std::isfinite(t_s) || t_s < 0.0) {
-    return Status::error("waypoint follower: t_s = " + servo_detail::fixed(t_s) +
+    return Status::error("waypoint follower: t_s = " + servo_detail::fixed(t_s, 3) +
                          " is not a time since the start (finite, >= 0)");
   }
   const int count = waypoint_count();

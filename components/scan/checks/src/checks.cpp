@@ -1,14 +1,15 @@
-#include "safety_checks.hpp"
+#include "endoscan/scan/checks.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
-namespace endoscan::scan::safety_detail {
+namespace endoscan::scan::detail {
 
-core::Status check_range(const char* field, double value, double lo, double hi,
+core::Status check_range(const char* owner, const char* field, double value, double lo, double hi,
                          const char* unit) {
   if (std::isfinite(value) && value >= lo && value <= hi) return core::Status::ok();
-  return core::Status::error(std::string("safety: ") + field + " = " + fixed(value, 3) +
+  return core::Status::error(std::string(owner) + ": " + field + " = " + fixed(value, 3) +
                              " is outside " + fixed(lo, 3) + "-" + fixed(hi, 3) + " " + unit);
 }
 
@@ -22,6 +23,11 @@ std::string rigid_pose_problem(const Eigen::Isometry3d& pose) {
   return {};
 }
 
+double rotation_angle_deg(const Eigen::Matrix3d& rotation) {
+  const double c = std::clamp((rotation.trace() - 1.0) / 2.0, -1.0, 1.0);
+  return std::acos(c) / kDegToRad;
+}
+
 std::string fixed(double value, int decimals) {
   char buffer[64];
   std::snprintf(buffer, sizeof(buffer), "%.*f", decimals, value);
@@ -32,4 +38,4 @@ std::string ms(std::int64_t duration_ns) {
   return fixed(static_cast<double>(duration_ns) / kMsToNs, 1) + " ms";
 }
 
-}  // namespace endoscan::scan::safety_detail
+}  // namespace endoscan::scan::detail
