@@ -1,5 +1,8 @@
-# Everything on one machine: the simulated twin and the components that have landed so far
-# (the tracking, mosaicking and autonomy components join as they land); watch it with
+# Everything on one machine: the simulated twin, perception, mosaicking and the autonomous
+# scan (pose filter, planner, visual servo with its safety supervisor, scan executive). The
+# scanning components run on the simulator's clock (/clock). Start a scan with
+#   build/bin/endoscan scan --target-px 640,360 --pattern spiral
+# and watch it with
 #   build/bin/endoscan topic hz /stereo/left/image_raw
 #   build/bin/endoscan topic echo /PSM1/operating_state
 #   build/bin/endoscan topic echo /probe/marker_status
@@ -30,4 +33,21 @@ processes:
   - name: mosaicker
     components:
       - component: mosaicker
-        params: ../config/pcle/mosaicker.yaml
+        params: [../config/pcle/mosaicker.yaml, ../config/calib/probe_rotation.yaml]
+        parameters: {save_dir: out/mosaics}  # relative to where the launch runs (tools/run.sh: the repository)
+  - name: scan
+    components:
+      - component: pose_filter
+        params: ../config/scan/pose_filter.yaml
+        # A responsive filter for servoing: the defaults suit a steady 1 mm/s scan but lag a
+        # 5 mm/s approach by up to 1.4 mm (measured by endoscan evaluate servo).
+        parameters: {use_sim_time: true, accel_psd_translation: 1.0e-5, accel_psd_rotation: 1.0e-2}
+      - component: trajectory_planner
+        params: ../config/scan/trajectory_planner.yaml
+        parameters: {use_sim_time: true}
+      - component: visual_servo
+        params: ../config/scan/visual_servo.yaml
+        parameters: {use_sim_time: true}
+      - component: scan_executive
+        params: ../config/scan/scan_executive.yaml
+        parameters: {use_sim_time: true}

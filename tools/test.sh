@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # The test command: installs what is missing, builds, and runs every test.
 #   ./tools/test.sh          release build + all tests, then ASan/UBSan build + tests,
-#                            then clang-tidy (what CI runs)
+#                            then clang-tidy on the files changed since .ci/tidy-baseline
+#                            (what CI runs)
 #   ./tools/test.sh --quick  release build + all tests only
+# clang-tidy over every file takes about an hour here: ./tools/tidy.sh (before a submission).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -36,5 +38,5 @@ step "AddressSanitizer + UBSan tests"
 clean_shm
 ctest --preset asan -j "$jobs"
 
-step "clang-tidy"
-./tools/tidy.sh
+step "clang-tidy (files changed since .ci/tidy-baseline)"
+./tools/tidy.sh --changed

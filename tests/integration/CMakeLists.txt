@@ -18,10 +18,19 @@ include(GoogleTest)
 # The transport round trips move 1.2 MB frames over shared memory alone; beside the stereo
 # tests' simulators under ASan they miss their 20 s (they pass in about 1 s alone), so they
 # run by themselves.
-gtest_discover_tests(integration_tests TEST_FILTER "-Transports/*:CalibrateMarkerCli.*"
+gtest_discover_tests(integration_tests TEST_FILTER "-Transports/*:CalibrateMarkerCli.*:OneBoxScan.*:EvaluateServoCli.*"
   PROPERTIES TIMEOUT 90 LABELS integration)
-# The robot calibrations move the simulated arm through two pose sets: minutes, not seconds.
-gtest_discover_tests(integration_tests TEST_FILTER "CalibrateMarkerCli.*"
-  PROPERTIES TIMEOUT 400 LABELS integration)
+# The whole system scanning on the sim, faults injected one after the other: about a minute.
+# Not under ASan (the asan test preset leaves out whole_system): there the sim and six
+# processes crawl at a tenth of real time and the approach alone outlasts the test's bounds;
+# each component it starts has its own topic tests under ASan.
+gtest_discover_tests(integration_tests TEST_FILTER "OneBoxScan.*"
+  PROPERTIES TIMEOUT 400 LABELS whole_system)
+# The robot calibrations move the simulated arm through two pose sets, and the servo
+# evaluation renders and tracks every camera frame of its trials: 5 and 2 minutes under
+# ASan, a third of that job's test time, so the asan test preset leaves out
+# long_evaluation; their libraries and components have their own ASan tests.
+gtest_discover_tests(integration_tests TEST_FILTER "CalibrateMarkerCli.*:EvaluateServoCli.*"
+  PROPERTIES TIMEOUT 400 LABELS "integration;long_evaluation")
 gtest_discover_tests(integration_tests TEST_FILTER "Transports/*"
   PROPERTIES TIMEOUT 90 LABELS integration RUN_SERIAL TRUE)

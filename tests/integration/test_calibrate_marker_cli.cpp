@@ -111,18 +111,33 @@ TEST_F(CalibrateMarkerCli, HandEyeThenProbeTipPredictTheSimsTruth) {
     EXPECT_LT(rotation_error_deg(predicted, *latest_.true_marker), 3.0);
   }
 
+  // Probe tip, as a real dVRK must do it today (--divot off): the arm turns about its NOMINAL tip,
+  // so the arm's kinematic errors move the true tip and bias the pivot (0.9 mm on this arm).
+  const Isometry3d truth = true_marker_tip();
+  const std::string nominal_file = dir_ + "/calib/probe_tip_nominal.yaml";
+  ChildProcess nominal({ENDOSCAN_EXE, "calibrate", "probe-tip", "--out", nominal_file, "--poses", "8", "--samples", "3",
+                        "--divot", "off"},
+                       environment(domain_));
+  ASSERT_EQ(nominal.wait(150.0), 0) << nominal.output() << tracker.output();
+  endoscan::marker::ProbeTipCalibration tip;
+  ASSERT_TRUE(endoscan::marker::read_probe_tip_calibration(nominal_file, &tip));
+  EXPECT_LT((tip.T_marker_tip.translation() - truth.translation()).norm() * 1e3, 1.5) << nominal.output();
+  EXPECT_EQ(tip.method, "pivot+design");
+
+  // The default on the sim: the tip seated in the sim's divot, the pivot is physical and exact
+  // up to the tracker's noise.
   const std::string probe_tip_file = dir_ + "/calib/probe_tip.yaml";
   ChildProcess probe_tip({ENDOSCAN_EXE, "calibrate", "probe-tip", "--out", probe_tip_file,
                           "--poses", "8", "--samples", "3"},
                          environment(domain_));
   ASSERT_EQ(probe_tip.wait(150.0), 0) << probe_tip.output() << tracker.output();
-  endoscan::marker::ProbeTipCalibration tip;
+  EXPECT_NE(probe_tip.output().find("tip seated in the simulator's divot"), std::string::npos) << probe_tip.output();
   ASSERT_TRUE(endoscan::marker::read_probe_tip_calibration(probe_tip_file, &tip));
-  const Isometry3d truth = true_marker_tip();
-  EXPECT_LT((tip.T_marker_tip.translation() - truth.translation()).norm() * 1e3, 1.5) << probe_tip.output();
+  EXPECT_LT((tip.T_marker_tip.translation() - truth.translation()).norm() * 1e3, 0.1) << probe_tip.output();
   // The axis comes from the adapter's design (the sim builds it as designed).
   EXPECT_LT(rotation_error_deg(tip.T_marker_tip, truth), 0.01);
-  EXPECT_EQ(tip.method, "pivot+design");
+  EXPECT_EQ(tip.method, "divot-pivot+design");
+  EXPECT_LT(tip.residual_mm_rms, 0.1);
 }
 
 TEST_F(CalibrateMarkerCli, WithoutAnArmItSaysWhatToStart) {

@@ -108,6 +108,7 @@ class MosaickerComponent : public ::testing::Test {
     node_ = std::make_unique<endoscan::core::Node>(*context_, "mosaicker_test", endoscan::core::Params());
     image_pub_ = node_->create_publisher<sensor_msgs::msg::Image>("/pcle/image", Q::sensor_data().with_depth(20));
     request_pub_ = node_->create_publisher<ScanRequest>("/scan/request", Q::default_profile());
+    status_pub_ = node_->create_publisher<endoscan_msgs::msg::ScanStatus>("/scan/status", Q::default_profile());
     pose_pub_ = node_->create_publisher<geometry_msgs::msg::PoseStamped>("/probe/camera_pose", Q::sensor_data());
     subscribe();
     node_->start();
@@ -147,6 +148,7 @@ class MosaickerComponent : public ::testing::Test {
     mosaicker_node_->start();
     ASSERT_TRUE(wait_until([&] {
       return image_pub_->matched_count() > 0 && request_pub_->matched_count() > 0 && pose_pub_->matched_count() > 0 &&
+             status_pub_->matched_count() > 0 &&
              shift_sub_->matched_count() > 0 && info_sub_->matched_count() > 0 && mosaic_sub_->matched_count() > 0;
     }, kWaitS));
   }
@@ -177,6 +179,12 @@ class MosaickerComponent : public ::testing::Test {
     request.command(command);
     request.region_id(region);
     request_pub_->publish(request);
+  }
+  void send_status(const std::string& state, const std::string& region) {
+    endoscan_msgs::msg::ScanStatus status;
+    status.state(state);
+    status.region_id(region);
+    status_pub_->publish(status);
   }
   bool wait_for_shifts(std::size_t n) { return wait_until([&] { return inbox_.shift_count() >= n; }, kWaitS); }
 
@@ -223,6 +231,7 @@ class MosaickerComponent : public ::testing::Test {
   Inbox inbox_;
   std::shared_ptr<endoscan::core::Publisher<sensor_msgs::msg::Image>> image_pub_;
   std::shared_ptr<endoscan::core::Publisher<ScanRequest>> request_pub_;
+  std::shared_ptr<endoscan::core::Publisher<endoscan_msgs::msg::ScanStatus>> status_pub_;
   std::shared_ptr<endoscan::core::Publisher<geometry_msgs::msg::PoseStamped>> pose_pub_;
   std::shared_ptr<endoscan::core::Subscription<MosaicShift>> shift_sub_;
   std::shared_ptr<endoscan::core::Subscription<MosaicInfo>> info_sub_;
@@ -344,6 +353,79 @@ TEST_F(MosaickerComponent, NewRegionRestartsTheFrameAndSavesTheOldMosaic) {
   ASSERT_TRUE(wait_for_shifts(45));
   stop_mosaicker();
   EXPECT_TRUE(std::filesystem::exists(dir_ + "/mosaic_region_3.png")) << "the current region is saved on stop";
+}
+
+// A request sent before discovery reached the mosaicker is lost; the executive's status is not.
+// While the executive scans, a request it ignores must not close the mosaic being built.
+TEST_F(MosaickerComponent, FollowsTheExecutivesRegionAndIgnoresRequestsWhileItScans) {
+  start_mosaicker();
+  send_status("GLOBAL", "missed");
+  ASSERT_TRUE(wait_until([&] { return inbox_.info("missed").has_value(); }, kWaitS)) << "status did not start the region";
+  send_status("LOCAL", "missed");
+  send_path(0, 20, 0);
+  ASSERT_TRUE(wait_for_shifts(20));
+  expect_track(0, 20, 0, 0, "missed", 0);
+  send_status("LOCAL", "missed");
+  send_request(endoscan_msgs::msg::ScanRequest_Constants::COMMAND_START, "refused");
+  send_path(20, 10, 20);
+  ASSERT_TRUE(wait_for_shifts(30));
+  expect_track(20, 10, 20, 0, "missed", 20);  // same region, numbering and origin
+  EXPECT_FALSE(inbox_.info("refused").has_value());
+  // A DONE status still names the old region; the next request starts a new one, and that
+  // old status must not reopen the old region.
+  send_status("DONE", "missed");
+  // Status and request travel on different topics: repeat the request until the DONE is in.
+  ASSERT_TRUE(wait_until([&] {
+    send_request(endoscan_msgs::msg::ScanRequest_Constants::COMMAND_START, "next");
+    return inbox_.info("next").has_value();
+  }, kWaitS));
+  send_status("DONE", "missed");
+  send_path(40, 5, 30);
+  ASSERT_TRUE(wait_for_shifts(35));
+  expect_track(40, 5, 30, 40, "next", 0);
+}
+
+// Out of contact the probe moves on: the camera's track of the tip (through T_C^I) tells the
+// mosaicker where the first frame after the gap lies, farther than its own search reaches.
+TEST_F(MosaickerComponent, TheCameraCarriesThePositionAcrossAContactGap) {
+  start_mosaicker();
+  const Eigen::Vector3d origin_m(0.002, -0.001, 0.07);
+  auto pose_at = [&](int k) {  // the camera's view of the tip at path point k (T_C^I = identity)
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    const cv::Point2d d_um = (point(k) - point(0)) * kUmPerPx;
+    T.translation() = origin_m + Eigen::Vector3d(d_um.x, d_um.y, 0.0) * 1e-6;
+    return endoscan::geometry::to_pose_stamped(T, 0, "camera");
+  };
+  auto send_pose = [&](int k, int stamp_index) {
+    geometry_msgs::msg::PoseStamped msg = pose_at(k);
+    msg.header().stamp(endoscan::core::to_time_msg(stamp_of(stamp_index)));
+    pose_pub_->publish(msg);
+    std::this_thread::sleep_for(std::chrono::milliseconds(3));  // best effort, depth 5: no bursts
+  };
+  constexpr int kGapEnd = 90;
+  ASSERT_GT(cv::norm(point(kGapEnd) - point(19)), 100.0) << "the gap must outrun the 60 px lost search";
+  for (int k = 0; k < 20; ++k) send_pose(k, k);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  send_path(0, 20, 0);
+  ASSERT_TRUE(wait_for_shifts(20));
+  ASSERT_TRUE(wait_until([&] {
+    const auto info = inbox_.info("region_0", 20);
+    return info && info->origin_pose_known();
+  }, kWaitS));
+  const cv::Mat dark = cv::Mat::zeros(endoscan::test::kPcleFramePx, endoscan::test::kPcleFramePx, CV_8UC1);
+  for (int k = 20; k < kGapEnd; ++k) {
+    send_pose(k, k);
+    send(to_msg(dark, stamp_of(k), "mono8"));
+  }
+  for (int k = kGapEnd; k < kGapEnd + 5; ++k) send_pose(k, k);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  send_path(kGapEnd, 5, kGapEnd);
+  ASSERT_TRUE(wait_for_shifts(kGapEnd + 5));
+  const std::optional<MosaicShift> after = inbox_.shift(stamp_of(kGapEnd));
+  ASSERT_TRUE(after && after->valid()) << "the first frame after the gap was not placed";
+  const cv::Point2d truth_um = (point(kGapEnd) - point(0)) * kUmPerPx;
+  EXPECT_LT(std::hypot(after->x_um() - truth_um.x, after->y_um() - truth_um.y), 2.0 * kUmPerPx)
+      << "at (" << after->x_um() << ", " << after->y_um() << ") um, truth (" << truth_um.x << ", " << truth_um.y << ")";
 }
 
 TEST_F(MosaickerComponent, OriginPoseIsTheCameraPoseAtTheRegionsFirstFrame) {

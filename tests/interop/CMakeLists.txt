@@ -26,6 +26,14 @@ set(INTEROP_IDL_TYPES
   sensor_msgs/msg/Image
   endoscan_msgs/msg/MosaicShift
   endoscan_msgs/msg/MosaicInfo
+  # --messages scan
+  geometry_msgs/msg/PoseWithCovariance
+  geometry_msgs/msg/PoseWithCovarianceStamped
+  nav_msgs/msg/Path
+  crtk_msgs/msg/StringStamped
+  endoscan_msgs/msg/ScanRequest
+  endoscan_msgs/msg/ScanStatus
+  endoscan_msgs/msg/SafetyStop
 )
 set(INTEROP_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/cyclone_gen)
 

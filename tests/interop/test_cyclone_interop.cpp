@@ -1,6 +1,7 @@
 // ROS 2 wire compatibility, proven against an implementation we did not write: Cyclone DDS
-// (ROS 2's default RMW) exchanges PoseStamped, Image, MosaicShift and MosaicInfo samples with
-// our node layer on rt/ topics, every field intact, in both directions.
+// (ROS 2's default RMW) exchanges PoseStamped, Image, MosaicShift, MosaicInfo and the six
+// autonomous-scan messages with our node layer on rt/ topics, every field intact, in both
+// directions.
 #include "child_process.hpp"
 #include "interop_samples.h"
 #include "pose_checks.hpp"
@@ -10,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstddef>
 #include <functional>
 #include <initializer_list>
 #include <memory>
@@ -115,6 +117,93 @@ endoscan_msgs::msg::MosaicInfo expected_info(const char* frame_id) {
   return info;
 }
 
+// The scan messages (--messages scan); values and the reason for them in interop_samples.h.
+endoscan_msgs::msg::ScanRequest expected_request(const char* frame_id) {
+  endoscan_msgs::msg::ScanRequest request;
+  fill_header(request.header(), frame_id);
+  request.region_id(INTEROP_SCAN_REGION_ID);
+  request.target_mode(INTEROP_REQUEST_TARGET_MODE);
+  request.target_u_px(INTEROP_REQUEST_TARGET_U_PX);
+  request.target_v_px(INTEROP_REQUEST_TARGET_V_PX);
+  request.target_point().x(INTEROP_REQUEST_TARGET_X);
+  request.target_point().y(INTEROP_REQUEST_TARGET_Y);
+  request.target_point().z(INTEROP_REQUEST_TARGET_Z);
+  request.pattern(INTEROP_REQUEST_PATTERN);
+  request.width_mm(INTEROP_REQUEST_WIDTH_MM);
+  request.line_spacing_um(INTEROP_REQUEST_LINE_SPACING_UM);
+  request.point_spacing_um(INTEROP_REQUEST_POINT_SPACING_UM);
+  request.speed_mm_s(INTEROP_REQUEST_SPEED_MM_S);
+  request.command(INTEROP_REQUEST_COMMAND);
+  return request;
+}
+
+endoscan_msgs::msg::ScanStatus expected_status(const char* frame_id) {
+  endoscan_msgs::msg::ScanStatus status;
+  fill_header(status.header(), frame_id);
+  status.state(INTEROP_STATUS_STATE);
+  status.region_id(INTEROP_SCAN_REGION_ID);
+  status.waypoint_index(INTEROP_STATUS_WAYPOINT_INDEX);
+  status.waypoint_count(INTEROP_STATUS_WAYPOINT_COUNT);
+  status.progress_fraction(INTEROP_STATUS_PROGRESS_FRACTION);
+  status.coverage_fraction(INTEROP_STATUS_COVERAGE_FRACTION);
+  status.in_contact(INTEROP_STATUS_IN_CONTACT);
+  status.message(INTEROP_STATUS_MESSAGE);
+  return status;
+}
+
+endoscan_msgs::msg::SafetyStop expected_stop(const char* frame_id) {
+  endoscan_msgs::msg::SafetyStop stop;
+  fill_header(stop.header(), frame_id);
+  stop.active(INTEROP_STOP_ACTIVE);
+  stop.source(INTEROP_STOP_SOURCE);
+  stop.reason(INTEROP_STOP_REASON);
+  return stop;
+}
+
+geometry_msgs::msg::PoseWithCovarianceStamped expected_probe_pose(const char* frame_id) {
+  geometry_msgs::msg::PoseWithCovarianceStamped probe;
+  fill_header(probe.header(), frame_id);
+  auto& pose = probe.pose().pose();
+  pose.position().x(INTEROP_PROBE_POSITION_X);
+  pose.position().y(INTEROP_PROBE_POSITION_Y);
+  pose.position().z(INTEROP_PROBE_POSITION_Z);
+  pose.orientation().x(INTEROP_PROBE_ORIENTATION_X);
+  pose.orientation().y(INTEROP_PROBE_ORIENTATION_Y);
+  pose.orientation().z(INTEROP_PROBE_ORIENTATION_Z);
+  pose.orientation().w(INTEROP_PROBE_ORIENTATION_W);
+  for (std::size_t i = 0; i < INTEROP_COVARIANCE_SIZE; ++i) probe.pose().covariance()[i] = interop_covariance(i);
+  return probe;
+}
+
+geometry_msgs::msg::PoseStamped expected_path_pose(const interop_path_pose& want) {
+  geometry_msgs::msg::PoseStamped pose;
+  pose.header().stamp().sec(want.sec);
+  pose.header().stamp().nanosec(want.nanosec);
+  pose.header().frame_id(want.frame_id);
+  pose.pose().position().x(want.position[0]);
+  pose.pose().position().y(want.position[1]);
+  pose.pose().position().z(want.position[2]);
+  pose.pose().orientation().x(want.orientation[0]);
+  pose.pose().orientation().y(want.orientation[1]);
+  pose.pose().orientation().z(want.orientation[2]);
+  pose.pose().orientation().w(want.orientation[3]);
+  return pose;
+}
+
+nav_msgs::msg::Path expected_trajectory(const char* frame_id) {
+  nav_msgs::msg::Path path;
+  fill_header(path.header(), frame_id);
+  for (const auto& pose : INTEROP_PATH_POSES) path.poses().push_back(expected_path_pose(pose));
+  return path;
+}
+
+crtk_msgs::msg::StringStamped expected_servo_status(const char* frame_id) {
+  crtk_msgs::msg::StringStamped status;
+  fill_header(status.header(), frame_id);
+  status.string(INTEROP_SERVO_STATUS_STRING);
+  return status;
+}
+
 // ------------------------------------------------------------------ field checks
 
 void expect_same_header(const std_msgs::msg::Header& got, const std_msgs::msg::Header& want) {
@@ -179,9 +268,73 @@ void expect_info_intact(const endoscan_msgs::msg::MosaicInfo& got) {
   expect_same_pose_fields(got.origin_pose(), want.origin_pose());
 }
 
+// Exact comparison of doubles on purpose: CDR carries the IEEE-754 bits unchanged.
+void expect_request_intact(const endoscan_msgs::msg::ScanRequest& got) {
+  const auto want = expected_request(INTEROP_FRAME_ID_CYCLONE);
+  expect_same_header(got.header(), want.header());
+  EXPECT_EQ(got.region_id(), want.region_id());
+  EXPECT_EQ(got.target_mode(), want.target_mode());
+  EXPECT_EQ(got.target_u_px(), want.target_u_px());
+  EXPECT_EQ(got.target_v_px(), want.target_v_px());
+  EXPECT_EQ(got.target_point().x(), want.target_point().x());
+  EXPECT_EQ(got.target_point().y(), want.target_point().y());
+  EXPECT_EQ(got.target_point().z(), want.target_point().z());
+  EXPECT_EQ(got.pattern(), want.pattern());
+  EXPECT_EQ(got.width_mm(), want.width_mm());
+  EXPECT_EQ(got.line_spacing_um(), want.line_spacing_um());
+  EXPECT_EQ(got.point_spacing_um(), want.point_spacing_um());
+  EXPECT_EQ(got.speed_mm_s(), want.speed_mm_s());
+  EXPECT_EQ(got.command(), want.command());
+}
+
+void expect_status_intact(const endoscan_msgs::msg::ScanStatus& got) {
+  const auto want = expected_status(INTEROP_FRAME_ID_CYCLONE);
+  expect_same_header(got.header(), want.header());
+  EXPECT_EQ(got.state(), want.state());
+  EXPECT_EQ(got.region_id(), want.region_id());
+  EXPECT_EQ(got.waypoint_index(), want.waypoint_index());
+  EXPECT_EQ(got.waypoint_count(), want.waypoint_count());
+  EXPECT_EQ(got.progress_fraction(), want.progress_fraction());
+  EXPECT_EQ(got.coverage_fraction(), want.coverage_fraction());
+  EXPECT_EQ(got.in_contact(), want.in_contact());
+  EXPECT_EQ(got.message(), want.message());
+}
+
+void expect_stop_intact(const endoscan_msgs::msg::SafetyStop& got) {
+  const auto want = expected_stop(INTEROP_FRAME_ID_CYCLONE);
+  expect_same_header(got.header(), want.header());
+  EXPECT_EQ(got.active(), want.active());
+  EXPECT_EQ(got.source(), want.source());
+  EXPECT_EQ(got.reason(), want.reason());
+}
+
+void expect_probe_pose_intact(const geometry_msgs::msg::PoseWithCovarianceStamped& got) {
+  const auto want = expected_probe_pose(INTEROP_FRAME_ID_CYCLONE);
+  expect_same_header(got.header(), want.header());
+  expect_same_pose_fields(got.pose().pose(), want.pose().pose());
+  for (std::size_t i = 0; i < INTEROP_COVARIANCE_SIZE; ++i)
+    EXPECT_EQ(got.pose().covariance()[i], want.pose().covariance()[i]) << "covariance[" << i << "]";
+}
+
+void expect_trajectory_intact(const nav_msgs::msg::Path& got) {
+  const auto want = expected_trajectory(INTEROP_FRAME_ID_CYCLONE);
+  expect_same_header(got.header(), want.header());
+  ASSERT_EQ(got.poses().size(), want.poses().size());
+  for (std::size_t i = 0; i < want.poses().size(); ++i) {
+    SCOPED_TRACE("poses[" + std::to_string(i) + "]");
+    endoscan::test::expect_same_pose(got.poses()[i], want.poses()[i]);
+  }
+}
+
+void expect_servo_status_intact(const crtk_msgs::msg::StringStamped& got) {
+  const auto want = expected_servo_status(INTEROP_FRAME_ID_CYCLONE);
+  expect_same_header(got.header(), want.header());
+  EXPECT_EQ(got.string(), want.string());
+}
+
 // ------------------------------------------------------------------ peer process
 
-// messages: the peer's --messages set, "pose-image" or "mosaic".
+// messages: the peer's --messages set, "pose-image", "mosaic" or "scan".
 std::vector<std::string> peer_command(const char* mode, int domain_id, const char* duration_flag,
                                       int duration_ms, const char* messages) {
   return {CYCLONE_PEER, mode, "--domain", std::to_string(domain_id), duration_flag,
@@ -203,7 +356,7 @@ void expect_peer_receives_intact(int domain_id, const char* messages, const std:
   const int exit_code = peer.wait(1.0);
   EXPECT_EQ(exit_code, 0) << peer.output();
   for (const char* label : labels)
-    EXPECT_NE(peer.output().find(std::string("OK ") + label), std::string::npos) << peer.output();
+    EXPECT_NE(peer.output().find(std::string("OK ") + label + "\n"), std::string::npos) << peer.output();
 }
 
 // The newest message of one subscription; the callback runs on the executor thread.
@@ -224,22 +377,25 @@ class LastMessage {
   std::optional<Msg> msg_;
 };
 
+// Keeps only messages from the peer (header.frame_id "cyclone"): the mosaic and scan topics have
+// their real names, and a random domain can collide with another test or simulation on this
+// host. A peer message with a corrupted header is dropped too, so it still fails (timeout).
 template <class Msg>
 std::shared_ptr<endoscan::core::Subscription<Msg>> subscribe(endoscan::core::Node& node, const std::string& topic,
-                                                             LastMessage<Msg>& last) {
-  return node.create_subscription<Msg>(topic, QosProfile::default_profile(),
-                                       [&last](const Msg& msg) { last.store(msg); });
+                                                             LastMessage<Msg>& last,
+                                                             const QosProfile& qos = QosProfile::default_profile()) {
+  return node.create_subscription<Msg>(topic, qos, [&last](const Msg& msg) {
+    if (msg.header().frame_id() == INTEROP_FRAME_ID_CYCLONE) last.store(msg);
+  });
 }
 
-// Runs "cyclone_peer send" until both subscriptions have a message (or the timeout).
-template <class A, class B>
-bool receive_from_peer(int domain_id, const char* messages, endoscan::core::Node& node, const LastMessage<A>& a,
-                       const LastMessage<B>& b, std::string* peer_output) {
+// Runs "cyclone_peer send" until every subscription has a message (`have_all`) or the timeout.
+bool receive_from_peer(int domain_id, const char* messages, endoscan::core::Node& node,
+                       const std::function<bool()>& have_all, std::string* peer_output) {
   node.start();
   ChildProcess peer(peer_command("send", domain_id, "--duration-ms",
                                  static_cast<int>(kDiscoveryTimeoutS * 1000), messages));
-  const bool received = endoscan::test::wait_until(
-      [&] { return a.get().has_value() && b.get().has_value(); }, kDiscoveryTimeoutS);
+  const bool received = endoscan::test::wait_until(have_all, kDiscoveryTimeoutS);
   node.stop();
   *peer_output = peer.output();
   return received;
@@ -282,6 +438,35 @@ TEST(CycloneInterop, CycloneReceivesOurMosaicShiftAndInfoIntact) {
   }, {"shift", "info"});
 }
 
+// The scan messages with their QoS (ARCHITECTURE.md 5). /safety/stop and /scan/trajectory are
+// transient local and published once, before the peer exists: the peer can only get them from
+// our writers' durable history, so this also checks that durability interoperates.
+TEST(CycloneInterop, CycloneReceivesOurScanMessagesIntact) {
+  const int domain_id = endoscan::test::random_domain_id();
+  auto context = make_context(domain_id);
+  ASSERT_TRUE(context);
+  endoscan::core::Node node(*context, "interop_sender", endoscan::core::Params());
+  const auto reliable = QosProfile::default_profile();
+  auto request_pub = node.create_publisher<endoscan_msgs::msg::ScanRequest>("/scan/request", reliable);
+  auto status_pub = node.create_publisher<endoscan_msgs::msg::ScanStatus>("/scan/status", reliable);
+  auto stop_pub = node.create_publisher<endoscan_msgs::msg::SafetyStop>("/safety/stop", QosProfile::latched());
+  auto probe_pub = node.create_publisher<geometry_msgs::msg::PoseWithCovarianceStamped>("/probe/pose", reliable);
+  auto path_pub = node.create_publisher<nav_msgs::msg::Path>("/scan/trajectory", QosProfile::latched());
+  auto servo_pub = node.create_publisher<crtk_msgs::msg::StringStamped>("/servo/status", reliable);
+  stop_pub->publish(expected_stop(INTEROP_FRAME_ID_FASTDDS));
+  path_pub->publish(expected_trajectory(INTEROP_FRAME_ID_FASTDDS));
+  const auto request = expected_request(INTEROP_FRAME_ID_FASTDDS);
+  const auto status = expected_status(INTEROP_FRAME_ID_FASTDDS);
+  const auto probe = expected_probe_pose(INTEROP_FRAME_ID_FASTDDS);
+  const auto servo = expected_servo_status(INTEROP_FRAME_ID_FASTDDS);
+  expect_peer_receives_intact(domain_id, "scan", [&] {
+    request_pub->publish(request);
+    status_pub->publish(status);
+    probe_pub->publish(probe);
+    servo_pub->publish(servo);
+  }, {"scan_request", "scan_status", "safety_stop", "probe_pose", "trajectory", "servo_status"});
+}
+
 // ------------------------------------------------------------------ Cyclone -> Fast DDS
 
 TEST(CycloneInterop, WeReceiveCyclonePoseAndImageIntact) {
@@ -294,7 +479,8 @@ TEST(CycloneInterop, WeReceiveCyclonePoseAndImageIntact) {
   auto pose_sub = subscribe(node, "/interop/from_cyclone/pose", pose);
   auto image_sub = subscribe(node, "/interop/from_cyclone/image", image);
   std::string peer_output;
-  ASSERT_TRUE(receive_from_peer(domain_id, "pose-image", node, pose, image, &peer_output))
+  const auto have_all = [&] { return pose.get().has_value() && image.get().has_value(); };
+  ASSERT_TRUE(receive_from_peer(domain_id, "pose-image", node, have_all, &peer_output))
       << "pose " << pose.get().has_value() << ", image " << image.get().has_value()
       << "\npeer output:\n" << peer_output;
   expect_pose_intact(*pose.get());
@@ -311,11 +497,48 @@ TEST(CycloneInterop, WeReceiveCycloneMosaicShiftAndInfoIntact) {
   auto shift_sub = subscribe(node, "/mosaic/shift", shift);
   auto info_sub = subscribe(node, "/mosaic/info", info);
   std::string peer_output;
-  ASSERT_TRUE(receive_from_peer(domain_id, "mosaic", node, shift, info, &peer_output))
+  const auto have_all = [&] { return shift.get().has_value() && info.get().has_value(); };
+  ASSERT_TRUE(receive_from_peer(domain_id, "mosaic", node, have_all, &peer_output))
       << "shift " << shift.get().has_value() << ", info " << info.get().has_value()
       << "\npeer output:\n" << peer_output;
   expect_shift_intact(*shift.get());
   expect_info_intact(*info.get());
+}
+
+// The peer writes /safety/stop and /scan/trajectory once, at its start, before discovery: our
+// transient-local readers get them from Cyclone's durable history.
+TEST(CycloneInterop, WeReceiveCycloneScanMessagesIntact) {
+  const int domain_id = endoscan::test::random_domain_id();
+  auto context = make_context(domain_id);
+  ASSERT_TRUE(context);
+  endoscan::core::Node node(*context, "interop_receiver", endoscan::core::Params());
+  LastMessage<endoscan_msgs::msg::ScanRequest> request;
+  LastMessage<endoscan_msgs::msg::ScanStatus> status;
+  LastMessage<endoscan_msgs::msg::SafetyStop> stop;
+  LastMessage<geometry_msgs::msg::PoseWithCovarianceStamped> probe;
+  LastMessage<nav_msgs::msg::Path> path;
+  LastMessage<crtk_msgs::msg::StringStamped> servo;
+  auto request_sub = subscribe(node, "/scan/request", request);
+  auto status_sub = subscribe(node, "/scan/status", status);
+  auto stop_sub = subscribe(node, "/safety/stop", stop, QosProfile::latched());
+  auto probe_sub = subscribe(node, "/probe/pose", probe);
+  auto path_sub = subscribe(node, "/scan/trajectory", path, QosProfile::latched());
+  auto servo_sub = subscribe(node, "/servo/status", servo);
+  const auto have = [&] {
+    return std::vector<bool>{request.get().has_value(), status.get().has_value(), stop.get().has_value(),
+                             probe.get().has_value(), path.get().has_value(), servo.get().has_value()};
+  };
+  const auto have_all = [&] { return have() == std::vector<bool>(6, true); };
+  std::string peer_output;
+  ASSERT_TRUE(receive_from_peer(domain_id, "scan", node, have_all, &peer_output))
+      << "received (request status stop probe_pose trajectory servo_status): " << ::testing::PrintToString(have())
+      << "\npeer output:\n" << peer_output;
+  expect_request_intact(*request.get());
+  expect_status_intact(*status.get());
+  expect_stop_intact(*stop.get());
+  expect_probe_pose_intact(*probe.get());
+  expect_trajectory_intact(*path.get());
+  expect_servo_status_intact(*servo.get());
 }
 
 }  // namespace

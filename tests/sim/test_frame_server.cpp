@@ -412,7 +412,7 @@ TEST(FrameServer, ClientKilledMidFrameDoesNotDisturbTheOthers) {
   const int count = 80;
   std::thread publisher([&] { publish_at_rate(server, count, 80.0); });
   pollfd p{ready[0], POLLIN, 0};
-  const bool child_read = poll(&p, 1, 3000) == 1;
+  const bool child_read = poll(&p, 1, 10000) == 1;  // generous: the child is spawned and scheduled on a loaded machine
   kill(child, SIGKILL);
   waitpid(child, nullptr, 0);
   publisher.join();

@@ -66,6 +66,14 @@ Pose translated(const Pose& pose, const Vec3& offset_m) {
 // ---------------------------------------------------------------------------------------------
 // Kinematics
 
+/// Joint differences, the roll's taken modulo a turn: IK gives the roll in (-pi, pi], the
+/// joint turns +-260 deg (PsmSim picks the equivalent nearest to where the roll is).
+double joint_error(const PsmJoints& a, const PsmJoints& b) {
+  PsmJoints d = a - b;
+  d[3] = std::remainder(d[3], 2.0 * kPi);
+  return d.cwiseAbs().maxCoeff();
+}
+
 TEST(PsmKinematics, ForwardInverseRoundTripIsExact) {
   const PsmKinematics kinematics;
   std::mt19937 rng(7);
@@ -75,7 +83,7 @@ TEST(PsmKinematics, ForwardInverseRoundTripIsExact) {
     const PsmIkResult ik = kinematics.inverse(T);
     ASSERT_TRUE(ik.ok) << ik.error;
     // Closed form: only floating-point rounding separates the two (1e-9 in m and rad).
-    EXPECT_LT((ik.joints - q).cwiseAbs().maxCoeff(), 1e-9) << "q = " << q.transpose();
+    EXPECT_LT(joint_error(ik.joints, q), 1e-9) << "q = " << q.transpose();
     EXPECT_LT((kinematics.forward(ik.joints).matrix() - T.matrix()).cwiseAbs().maxCoeff(), 1e-9);
   }
 }
@@ -93,7 +101,7 @@ TEST(PsmKinematics, RoundTripHoldsForAMiscalibratedArm) {
     q[2] = 0.03 + 0.2 * (q[2] / 0.24);  // the offsets push the very shallow end out of the limits
     const PsmIkResult ik = kinematics.inverse(kinematics.forward(q));
     ASSERT_TRUE(ik.ok) << ik.error;
-    EXPECT_LT((ik.joints - q).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_LT(joint_error(ik.joints, q), 1e-9);
   }
 }
 
@@ -339,6 +347,26 @@ TEST(PsmSim, JointGoalsAreClippedAndFarOutsideFaults) {
   q[2] = 0.26;
   expect_rejected_and_unchanged(sim, sim.move_cp(kinematics.forward(q)), "joint limits");
   EXPECT_DOUBLE_EQ(sim.setpoint_js().position[2], 0.24);
+}
+
+TEST(PsmSim, TheRollTurnsThroughHalfATurnWithoutAJump) {
+  PsmSim sim = make_ready();
+  const PsmKinematics& kinematics = sim.kinematics();
+  PsmJoints q = sim.setpoint_js().position;
+  q[3] = 3.0;
+  ASSERT_TRUE(sim.move_cp(kinematics.forward(q)).applied());
+  ASSERT_TRUE(step_until(sim, [&] { return !sim.is_busy(); }, 20.0));
+  // servo_cp in 1 deg steps from 172 to 200 deg: IK alone returns -160 deg past 180 deg, a
+  // whole turn from where the roll is (the tracking check would fault).
+  for (int step_deg = 0; step_deg < 29; ++step_deg) {
+    const double roll = 3.0 + step_deg * kPi / 180.0;
+    q[3] = roll;
+    ASSERT_TRUE(sim.servo_cp(kinematics.forward(q)).applied()) << roll;
+    sim.step(0.01);
+    ASSERT_NEAR(sim.setpoint_js().position[3], roll, 1e-6);
+  }
+  sim.step(0.5);
+  EXPECT_EQ(sim.operating_state(), CrtkState::kEnabled);
 }
 
 TEST(PsmSim, TrackingErrorFaultsLikeTheDvrk) {

@@ -125,6 +125,7 @@ void add_calibrate_command(CLI::App& app, Action* action) {
   cmd->require_subcommand(1);
   add_stereo_subcommand(cmd, action);
   add_calibrate_marker_subcommands(cmd, action);
+  add_probe_rotation_subcommand(cmd, action);
 }
 
 }  // namespace endoscan::cli

@@ -10,7 +10,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <memory>
 
 namespace endoscan::cli {
@@ -24,15 +23,6 @@ struct MarkerCalibrationOptions {
   marker::PoseSetOptions poses;
   RobotSessionOptions session;
 };
-
-std::string utc_now() {
-  const std::time_t now = std::time(nullptr);
-  std::tm utc{};
-  gmtime_r(&now, &utc);
-  char text[32];
-  std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &utc);
-  return text;
-}
 
 void add_common_options(CLI::App* cmd, MarkerCalibrationOptions* o) {
   cmd->add_option("--poses", o->poses.count, "Poses in the automatic set")->check(CLI::Range(4, 200));
@@ -85,7 +75,7 @@ int run_hand_eye(const MarkerCalibrationOptions& o) {
   if (core::Status s = visit_poses(session, marker::hand_eye_pose_set(centre, o.poses), centre, &samples); !s) return fail(s);
   marker::HandEyeCalibration calibration;
   if (core::Status s = marker::solve_hand_eye(samples, &calibration.result); !s) return fail(s);
-  calibration.created = utc_now();
+  calibration.created = marker::utc_timestamp();
   if (core::Status s = marker::write_hand_eye_calibration(o.out_path, calibration); !s) return fail(s);
   const marker::HandEyeResult& r = calibration.result;
   std::printf("hand-eye (Tsai-Lenz) from %d poses: residual %.3f mm, %.3f deg RMS; T_ee_marker translation "
@@ -101,6 +91,7 @@ struct ProbeAxisSource {
   double face_tilt_deg = 40.0;
   std::string hand_eye_path = "config/calib/hand_eye.yaml";
   double tip_offset_mm = 4.0;
+  std::string divot = "auto";  ///< auto, on, off: the simulator's divot under the tip
 };
 
 core::Status probe_axis(const ProbeAxisSource& source, Eigen::Matrix3d* R_marker_tip) {
@@ -116,17 +107,43 @@ core::Status probe_axis(const ProbeAxisSource& source, Eigen::Matrix3d* R_marker
   return core::Status::ok();
 }
 
+/// Seats the tip in the simulator's divot unless --divot off; `*used` says whether it is.
+core::Status seat_in_divot(RobotSession& session, const std::string& mode, bool* used) {
+  *used = false;
+  if (mode == "off") return core::Status::ok();
+  if (core::Status s = session.engage_divot(used); !s) return s;
+  if (!*used && mode == "on") {
+    return core::Status::error("--divot on, but nothing serves /sim/PSM1/divot (the simulator does; on a real robot, "
+                               "rest the tip in a divot and use --divot off)");
+  }
+  std::printf(*used ? "tip seated in the simulator's divot: the arm turns about the true tip\n"
+                    : "no divot offered (a real robot): the arm turns about the nominal tip\n");
+  return core::Status::ok();
+}
+
+/// The pivot's poses, visited with the tip in the divot when there is one; then lifted out.
+core::Status pivot_poses(RobotSession& session, const MarkerCalibrationOptions& o, const ProbeAxisSource& source,
+                         const Eigen::Isometry3d& centre, std::vector<marker::HandEyeSample>* samples, bool* divot) {
+  if (core::Status s = seat_in_divot(session, source.divot, divot); !s) return s;
+  const Eigen::Vector3d tip_in_ee(0.0, 0.0, source.tip_offset_mm / kMmPerM);
+  core::Status visited = visit_poses(session, marker::pivot_pose_set(centre, tip_in_ee, o.poses), centre, samples);
+  if (*divot) {
+    const core::Status released = session.release_divot();
+    if (visited) visited = released;
+  }
+  return visited;
+}
+
 int run_probe_tip(const MarkerCalibrationOptions& o, const ProbeAxisSource& source) {
   if (core::Status v = marker::validate_pose_set_options(o.poses); !v) return fail(v);
   Eigen::Matrix3d R_marker_tip;
   if (core::Status s = probe_axis(source, &R_marker_tip); !s) return fail(s);
-  const double tip_offset_mm = source.tip_offset_mm;
   RobotSession session(o.session);
   Eigen::Isometry3d centre;
   if (core::Status s = start_session(session, "calibrate_probe_tip", &centre); !s) return fail(s);
-  const Eigen::Vector3d tip_in_ee(0.0, 0.0, tip_offset_mm / kMmPerM);
   std::vector<marker::HandEyeSample> samples;
-  if (core::Status s = visit_poses(session, marker::pivot_pose_set(centre, tip_in_ee, o.poses), centre, &samples); !s) return fail(s);
+  bool divot = false;
+  if (core::Status s = pivot_poses(session, o, source, centre, &samples, &divot); !s) return fail(s);
   std::vector<Eigen::Isometry3d> marker_poses;
   marker_poses.reserve(samples.size());
   for (const marker::HandEyeSample& sample : samples) marker_poses.push_back(sample.T_camera_marker);
@@ -134,10 +151,10 @@ int run_probe_tip(const MarkerCalibrationOptions& o, const ProbeAxisSource& sour
   if (core::Status s = marker::solve_pivot(marker_poses, &pivot); !s) return fail(s);
   marker::ProbeTipCalibration calibration;
   calibration.T_marker_tip = marker::probe_tip_transform(R_marker_tip, pivot);
-  calibration.method = "pivot+" + source.axis;
+  calibration.method = (divot ? "divot-pivot+" : "pivot+") + source.axis;
   calibration.residual_mm_rms = pivot.residual_mm_rms;
   calibration.samples = pivot.samples;
-  calibration.created = utc_now();
+  calibration.created = marker::utc_timestamp();
   if (core::Status s = marker::write_probe_tip_calibration(o.out_path, calibration); !s) return fail(s);
   const Eigen::Vector3d& p = pivot.tip_in_marker_m;
   std::printf("probe tip (pivot) from %d poses: residual %.3f mm RMS, %.3f mm max; tip in marker [%.2f, %.2f, %.2f] mm; "
@@ -164,7 +181,9 @@ void add_probe_tip_subcommand(CLI::App* calibrate, Action* action) {
   auto source = std::make_shared<ProbeAxisSource>();
   o->out_path = "config/calib/probe_tip.yaml";
   CLI::App* cmd = calibrate->add_subcommand(
-      "probe-tip", "T_M^D: the tip by a pivot (the arm turns about the tool's tip), the axis from the adapter's design");
+      "probe-tip",
+      "T_M^D: the tip by a pivot (the arm turns the tool about its tip while the marker is tracked; the point fixed "
+      "in the camera is the tip), the axis from the adapter's design");
   cmd->add_option("--out", o->out_path, "Calibration file to write");
   cmd->add_option("--axis", source->axis, "Probe axis in M: design (the adapter's bore) or hand-eye (the tool's z_E)")
       ->check(CLI::IsMember({"design", "hand-eye"}));
@@ -172,6 +191,13 @@ void add_probe_tip_subcommand(CLI::App* calibrate, Action* action) {
   cmd->add_option("--hand-eye", source->hand_eye_path, "Hand-eye calibration (--axis hand-eye)");
   cmd->add_option("--tip-offset-mm", source->tip_offset_mm, "The tool's nominal tip beyond the end effector along z_E (the point pivoted about)")
       ->check(CLI::Range(0.0, 50.0));
+  cmd->add_option("--divot", source->divot,
+                  "Pivot with the tip in a divot. The simulator offers one (/sim/PSM1/divot): its true tip is held "
+                  "there and move_cp only turns the tool, as a person pivoting it in a divot, so the arm's kinematic "
+                  "errors do not move the pivot point. auto: use it when offered; a real dVRK has none, and the arm then "
+                  "turns about the nominal tip (--tip-offset-mm), which the arm's kinematic errors move (0.9 mm "
+                  "on the sim). on: require it. off: never")
+      ->check(CLI::IsMember({"auto", "on", "off"}));
   add_common_options(cmd, o.get());
   cmd->callback([o, source, action] { *action = [o, source] { return run_probe_tip(*o, *source); }; });
 }

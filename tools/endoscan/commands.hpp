@@ -20,11 +20,13 @@ void add_sim_command(CLI::App& app, Action* action);
 void add_calibrate_command(CLI::App& app, Action* action);
 /// `calibrate hand-eye` and `calibrate probe-tip` (calibrate_marker_command.cpp).
 void add_calibrate_marker_subcommands(CLI::App* calibrate, Action* action);
+void add_probe_rotation_subcommand(CLI::App* calibrate, Action* action);
 /// A chessboard's inner corners as "COLSxROWS" (e.g. 9x6, both at least 2); false if not.
 bool parse_board(const std::string& text, int* cols, int* rows);
 void add_stereo_command(CLI::App& app, Action* action);
 void add_evaluate_command(CLI::App& app, Action* action);
 /// `mosaic`: the offline mosaic and track of a directory of pCLE frames or a video.
 void add_mosaic_command(CLI::App& app, Action* action);
+void add_scan_command(CLI::App& app, Action* action);
 
 }  // namespace endoscan::cli

@@ -5,9 +5,13 @@
 #include "marker_tracker_component.hpp"
 #include "mosaicker_component.hpp"
 #include "pcle_bridge_component.hpp"
+#include "pose_filter_component.hpp"
+#include "scan_executive_component.hpp"
 #include "sim_component.hpp"
 #include "stereo_camera_component.hpp"
 #include "stereo_reconstruction.hpp"
+#include "trajectory_planner_component.hpp"
+#include "visual_servo_component.hpp"
 
 namespace endoscan::cli {
 
@@ -30,6 +34,14 @@ const core::ComponentRegistry& component_registry() {
         "pcle_bridge", "endomicroscope frame server (TCP) -> /pcle/image, reconnecting with backoff"));
     components.add(core::make_component_info<pcle::MosaickerComponent>(
         "mosaicker", "pCLE mosaic: /pcle/image -> /mosaic/shift (80 Hz), /mosaic/image, /mosaic/info"));
+    components.add(core::make_component_info<scan::PoseFilterComponent>(
+        "pose_filter", "Kalman filter: /probe/camera_pose + /mosaic/shift -> /probe/pose (100 Hz, covariance)"));
+    components.add(core::make_component_info<scan::TrajectoryPlannerComponent>(
+        "trajectory_planner", "start pose, global and local (spiral, raster) trajectories from /surface/points"));
+    components.add(core::make_component_info<scan::VisualServoComponent>(
+        "visual_servo", "/servo/path + /probe/pose -> /PSM1/servo_cp through the safety supervisor"));
+    components.add(core::make_component_info<scan::ScanExecutiveComponent>(
+        "scan_executive", "the scan experiment: standby, global, local, return; /scan/status"));
     return components;
   }();
   return registry;

@@ -23,9 +23,11 @@ struct RobotSession::State {
   bool sampling = false;
   std::string marker_state = "no status from marker_tracker yet";
   std::string marker_message;
-  std::shared_ptr<core::SubscriptionBase> state_sub, cp_sub, marker_sub, status_sub;
+  bool divot_engaged = false;  ///< as /sim/PSM1/divot_engaged last said
+  std::shared_ptr<core::SubscriptionBase> state_sub, cp_sub, marker_sub, status_sub, divot_sub;
   std::shared_ptr<core::Publisher<crtk_msgs::msg::StringStamped>> state_command;
   std::shared_ptr<core::Publisher<geometry_msgs::msg::PoseStamped>> move_cp;
+  std::shared_ptr<core::Publisher<std_msgs::msg::Bool>> divot;
 };
 
 namespace {
@@ -111,6 +113,12 @@ void RobotSession::subscribe() {
         s.marker_state = m.state();
         s.marker_message = m.message();
       });
+  s.divot_sub = node_->create_subscription<std_msgs::msg::Bool>(
+      "/sim/PSM1/divot_engaged", Q::latched(), [&s](const std_msgs::msg::Bool& m) {
+        std::lock_guard<std::mutex> lock(s.mutex);
+        s.divot_engaged = m.data();
+      });
+  s.divot = node_->create_publisher<std_msgs::msg::Bool>("/sim/PSM1/divot", Q::default_profile());
   s.state_command = node_->create_publisher<crtk_msgs::msg::StringStamped>("/PSM1/state_command", Q::default_profile());
   s.move_cp = node_->create_publisher<geometry_msgs::msg::PoseStamped>("/PSM1/move_cp", Q::command());
 }
@@ -210,6 +218,27 @@ core::Status RobotSession::sample(Eigen::Isometry3d* T_base_ee, Eigen::Isometry3
   *T_camera_marker = mean_pose(s.marker_log);
   *T_base_ee = s.measured_cp_log.empty() ? s.measured_cp : mean_pose(s.measured_cp_log);
   return core::Status::ok();
+}
+
+core::Status RobotSession::engage_divot(bool* offered) {
+  *offered = wait_for("a subscriber of /sim/PSM1/divot", options_.divot_discovery_s,
+                      [this] { return state_->divot->matched_count() > 0; })
+                 .is_ok();
+  return *offered ? set_divot(true) : core::Status::ok();
+}
+
+core::Status RobotSession::release_divot() { return set_divot(false); }
+
+core::Status RobotSession::set_divot(bool engaged) {
+  std_msgs::msg::Bool msg;
+  msg.data(engaged);
+  state_->divot->publish(msg);
+  State& s = *state_;
+  return wait_for(engaged ? "the sim to seat the tip in its divot" : "the sim to lift the tip out of its divot",
+                  options_.connect_timeout_s, [&s, engaged] {
+                    std::lock_guard<std::mutex> lock(s.mutex);
+                    return s.divot_engaged == engaged;
+                  });
 }
 
 core::Status RobotSession::measured_cp(Eigen::Isometry3d* T_base_ee) const {

@@ -24,12 +24,14 @@ struct RobotSessionOptions {
   double settle_s = 0.4;            ///< after a move, before sampling (servo lag, backlash)
   int samples_per_pose = 5;         ///< marker poses averaged at each pose
   double sample_timeout_s = 3.0;    ///< for those poses to arrive
+  double divot_discovery_s = 3.0;   ///< for the simulator's /sim/PSM1/divot (none on a real dVRK)
 };
 
 /// A participant with one node that commands the PSM over its CRTK topics (state_command,
 /// move_cp) and listens to measured_cp, operating_state, /probe/marker_pose and
 /// /probe/marker_status. The same calls drive the simulator and a real dVRK: it sends only what
-/// a dVRK accepts, and waits for the arm as the dVRK reports it (is_busy, FAULT).
+/// a dVRK accepts, and waits for the arm as the dVRK reports it (is_busy, FAULT). Only
+/// `engage_divot` / `release_divot` use the simulator's own /sim/PSM1/divot topics.
 class RobotSession {
  public:
   explicit RobotSession(RobotSessionOptions options);
@@ -45,6 +47,12 @@ class RobotSession {
   /// After settle_s, the mean of samples_per_pose marker poses and of measured_cp over the
   /// same time. Fails, with the tracker's own reason, when the marker is not tracked.
   core::Status sample(Eigen::Isometry3d* T_base_ee, Eigen::Isometry3d* T_camera_marker);
+  /// Seats the tip in the simulator's divot (see PsmSim::engage_divot) and waits until the sim
+  /// says it is. `*offered` false, and OK, when nothing subscribes to /sim/PSM1/divot within
+  /// divot_discovery_s (a real dVRK).
+  core::Status engage_divot(bool* offered);
+  /// Lifts the tip out of the divot and waits until the sim says it is out.
+  core::Status release_divot();
   /// The newest measured_cp; error if none has arrived.
   core::Status measured_cp(Eigen::Isometry3d* T_base_ee) const;
 
@@ -53,6 +61,7 @@ class RobotSession {
   void subscribe();
   core::Status wait_for(const std::string& what, double timeout_s, const std::function<bool()>& done) const;
   core::Status send_state_command(const std::string& command);
+  core::Status set_divot(bool engaged);
 
   RobotSessionOptions options_;
   std::unique_ptr<State> state_;

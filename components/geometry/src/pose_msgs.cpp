@@ -79,6 +79,40 @@ core::Status from_pose_msg(const geometry_msgs::msg::Pose& msg, Eigen::Isometry3
   return core::Status::ok();
 }
 
+core::Status from_path_msg(const nav_msgs::msg::Path& msg, std::vector<Eigen::Isometry3d>* poses,
+                           std::vector<std::int64_t>* stamps_ns) {
+  poses->clear();
+  if (stamps_ns != nullptr) stamps_ns->clear();
+  for (const auto& stamped : msg.poses()) {
+    Eigen::Isometry3d pose;
+    if (core::Status s = from_pose_msg(stamped.pose(), &pose); !s) {
+      const std::string index = std::to_string(poses->size());
+      poses->clear();
+      if (stamps_ns != nullptr) stamps_ns->clear();
+      return core::Status::error("pose " + index + ": " + s.message());
+    }
+    poses->push_back(pose);
+    if (stamps_ns != nullptr) stamps_ns->push_back(core::from_time_msg(stamped.header().stamp()));
+  }
+  return core::Status::ok();
+}
+
+core::Status pose_from_xyz_quaternion(const std::vector<double>& values, Eigen::Isometry3d* out) {
+  if (values.size() != 7) {
+    return core::Status::error("expected 7 numbers [x, y, z, qx, qy, qz, qw] (metres, unit quaternion), got " +
+                               std::to_string(values.size()));
+  }
+  geometry_msgs::msg::Pose msg;
+  msg.position().x(values[0]);
+  msg.position().y(values[1]);
+  msg.position().z(values[2]);
+  msg.orientation().x(values[3]);
+  msg.orientation().y(values[4]);
+  msg.orientation().z(values[5]);
+  msg.orientation().w(values[6]);
+  return from_pose_msg(msg, out);
+}
+
 Covariance6d compose_covariance(const Eigen::Isometry3d& T, const Covariance6d& covariance_T,
                                 const Eigen::Isometry3d& X) {
   // t' = R t_X + t: a rotation error dtheta moves t' by dtheta x (R t_X); the rotation error

@@ -25,7 +25,7 @@ std::string invalid_reasons(const std::array<std::uint64_t, kMosaicStatuses>& by
   for (std::size_t k = 0; k < by_status.size(); ++k) {
     const auto status = static_cast<MosaicStatus>(k);
     if (by_status.at(k) == 0 || status == MosaicStatus::kOk || status == MosaicStatus::kFirstFrame ||
-        status == MosaicStatus::kRelocalised) {
+        status == MosaicStatus::kRelocalised || status == MosaicStatus::kPlaced) {
       continue;
     }
     if (!out.empty()) out += ", ";
@@ -121,6 +121,8 @@ MosaickerComponent::MosaickerComponent(core::Node& node, const core::Params& par
       "/pcle/image", Q::sensor_data().with_depth(20), [this](const sensor_msgs::msg::Image& m) { on_image(m); });
   request_sub_ = node.create_subscription<endoscan_msgs::msg::ScanRequest>(
       "/scan/request", Q::default_profile(), [this](const endoscan_msgs::msg::ScanRequest& m) { on_request(m); });
+  status_sub_ = node.create_subscription<endoscan_msgs::msg::ScanStatus>(
+      "/scan/status", Q::default_profile(), [this](const endoscan_msgs::msg::ScanStatus& m) { on_status(m); });
   pose_sub_ = node.create_subscription<geometry_msgs::msg::PoseStamped>(
       "/probe/camera_pose", Q::sensor_data(), [this](const geometry_msgs::msg::PoseStamped& m) { on_camera_pose(m); });
   publish_timer_ = node.create_timer(1.0 / image_rate_hz_, [this] { publish_mosaic(); });
@@ -192,6 +194,7 @@ void MosaickerComponent::on_image(const sensor_msgs::msg::Image& msg) {
   const std::int64_t stamp_ns = core::from_time_msg(msg.header().stamp());
   cv::Mat frame;
   const core::Status converted = image_msg_to_mono8(msg, &mono8_, &frame);
+  if (mosaicker_.lost()) predict_across_gap(stamp_ns);
   // A bad message still goes through process() (empty frame -> kBadInput), which counts it.
   const MosaicStep step = mosaicker_.process(converted ? frame : cv::Mat(), stamp_ns);
   if (step.status == MosaicStatus::kBadInput) warn_bad_input(converted ? step.message : converted.message());
@@ -200,6 +203,39 @@ void MosaickerComponent::on_image(const sensor_msgs::msg::Image& msg) {
   const double cost_ms = elapsed_ms(start);
   period_.cost_ms_sum += cost_ms;
   period_.cost_ms_max = std::max(period_.cost_ms_max, cost_ms);
+}
+
+// While out of contact the probe moves on; the held position then puts the next frame where
+// the probe was, possibly more than a field of view away. The camera's track of the tip since
+// the region's first frame, brought into the mosaic through T_C^I, says where to look (and
+// where to place the frame if nothing registers): from the origin, not from the last valid
+// frame, so that the camera's noise does not add up over the gaps of a scan. Gaps the
+// mosaicker's own search spans are left to it.
+void MosaickerComponent::predict_across_gap(std::int64_t stamp_ns) {
+  if (!origin_pose_) return;
+  const std::optional<Eigen::Vector3d> now_m = camera_tip_at(stamp_ns);
+  if (!now_m) return;
+  const Eigen::Vector3d from_origin_m = origin_pose_->linear().transpose() * (*now_m - origin_pose_->translation());
+  const cv::Point2d predicted_px = cv::Point2d(from_origin_m.x(), from_origin_m.y()) * (1e6 / mosaicker_.um_per_px());
+  const cv::Point2d held_px = mosaicker_.position_px();
+  if (std::hypot(predicted_px.x - held_px.x, predicted_px.y - held_px.y) < mosaicker_.options().lost_search_px) return;
+  mosaicker_.predict_lost_position(predicted_px);
+  ++period_.predicted;
+}
+
+// The mean of the camera's tip positions within kPoseWindowNs of stamp_ns (the marker's 25 Hz
+// poses carry ~0.09 mm of noise each); none when no pose is that near.
+std::optional<Eigen::Vector3d> MosaickerComponent::camera_tip_at(std::int64_t stamp_ns) const {
+  constexpr std::int64_t kPoseWindowNs = 80'000'000;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (const StampedPose& pose : poses_) {
+    if (std::abs(pose.stamp_ns - stamp_ns) > kPoseWindowNs) continue;
+    sum += pose.T_camera_tip.translation();
+    ++n;
+  }
+  if (n == 0) return std::nullopt;
+  return sum / n;
 }
 
 void MosaickerComponent::warn_bad_input(const std::string& why) {
@@ -255,11 +291,37 @@ void MosaickerComponent::on_request(const endoscan_msgs::msg::ScanRequest& msg) 
     start_region(requested.empty() ? "region_" + std::to_string(regions_started_) : requested);
     return;
   }
-  if (msg.command() == endoscan_msgs::msg::ScanRequest_Constants::COMMAND_START && !requested.empty() &&
-      requested != region_id_) {
-    close_region();
-    start_region(requested);
+  if (msg.command() != endoscan_msgs::msg::ScanRequest_Constants::COMMAND_START || requested.empty()) return;
+  if (executive_moving() && requested != region_id_) {
+    node_.log().warn("scan request for region {} ignored: the executive is {} region {}; abort first", requested,
+                     executive_state_, region_id_);
+    return;
   }
+  switch_region(requested);
+}
+
+bool MosaickerComponent::executive_moving() const {
+  constexpr auto kStatusFresh = std::chrono::seconds(1);  // /scan/status comes at 10 Hz
+  const bool moving = executive_state_ == "GLOBAL" || executive_state_ == "LOCAL" || executive_state_ == "RETURNING";
+  return moving && std::chrono::steady_clock::now() - executive_state_time_ < kStatusFresh;
+}
+
+// Only the states that move the probe toward or over a region: a STOPPED or DONE status
+// still names the previous region, and must not reopen it once a new one has started.
+void MosaickerComponent::on_status(const endoscan_msgs::msg::ScanStatus& msg) {
+  executive_state_ = msg.state();
+  executive_state_time_ = std::chrono::steady_clock::now();
+  if (msg.region_id().empty() || (msg.state() != "GLOBAL" && msg.state() != "LOCAL")) return;
+  if (msg.region_id() == region_id_) return;
+  node_.log().warn("region {} learnt from /scan/status ({}): its /scan/request never reached this mosaicker",
+                   msg.region_id(), msg.state());
+  switch_region(msg.region_id());
+}
+
+void MosaickerComponent::switch_region(const std::string& region_id) {
+  if (region_id == region_id_) return;
+  close_region();
+  start_region(region_id);
 }
 
 void MosaickerComponent::on_camera_pose(const geometry_msgs::msg::PoseStamped& msg) {
@@ -406,10 +468,12 @@ void MosaickerComponent::log_summary() {
     return;
   }
   const double n = static_cast<double>(p.frames);
-  node_.log().info("{} frames in {:.1f} s ({:.1f} Hz), {:.1f}% valid (invalid: {}), cost mean {:.2f} ms max {:.2f} ms; "
+  const auto placed = p.by_status.at(static_cast<std::size_t>(MosaicStatus::kPlaced));
+  node_.log().info("{} frames in {:.1f} s ({:.1f} Hz), {:.1f}% valid (invalid: {}; {} lost frames given the camera's "
+                   "position, {} placed there), cost mean {:.2f} ms max {:.2f} ms; "
                    "region {}: {} frames blended, at ({:.0f}, {:.0f}) um",
                    p.frames, elapsed_s, elapsed_s > 0.0 ? n / elapsed_s : 0.0, 100.0 * static_cast<double>(p.valid) / n,
-                   invalid_reasons(p.by_status), p.cost_ms_sum / n, p.cost_ms_max, region_id_, mosaicker_.canvas().frame_count(),
+                   invalid_reasons(p.by_status), p.predicted, placed, p.cost_ms_sum / n, p.cost_ms_max, region_id_, mosaicker_.canvas().frame_count(),
                    mosaicker_.position_px().x * mosaicker_.um_per_px(), mosaicker_.position_px().y * mosaicker_.um_per_px());
   if (p.bad_input > 0) {
     node_.log().warn("{} unusable /pcle/image frames in the last {:.1f} s (sent as valid = false); newest: {}",

@@ -32,7 +32,11 @@ constexpr std::size_t kMosaicStatuses = static_cast<std::size_t>(MosaicStatus::k
 /// image_max_px; never-visited pixels are 0, as MosaicCanvas::image() gives them) and
 /// /mosaic/info describing that published image, only when something changed, and once more
 /// when a region closes. A ScanRequest COMMAND_NEW_REGION (or COMMAND_START naming another
-/// region) closes the region and starts an empty one. The origin pose T_C^I = T_C^D * T_D^I is taken from /probe/camera_pose at
+/// region) closes the region and starts an empty one; so does a /scan/status in GLOBAL or
+/// LOCAL naming another region, because a request sent before discovery reached this
+/// participant never arrives, and the executive's 10 Hz status does. While that status says
+/// the executive is moving the probe, a COMMAND_START for another region is ignored, as the
+/// executive ignores it, so a refused request cannot close the mosaic being scanned. The origin pose T_C^I = T_C^D * T_D^I is taken from /probe/camera_pose at
 /// the region's first valid frame (T_D^I a rotation by image_rotation_deg about the probe
 /// axis z_D). With save_dir set, a closing region and the stopping component write the
 /// full-resolution canvas (PNG) and its geometry (YAML); nothing is reloaded at start.
@@ -58,6 +62,7 @@ class MosaickerComponent : public core::Component {
     std::uint64_t frames = 0;
     std::uint64_t valid = 0;
     std::uint64_t bad_input = 0;
+    std::uint64_t predicted = 0;  ///< frames given a camera-predicted position across a gap
     std::array<std::uint64_t, kMosaicStatuses> by_status{};
     double cost_ms_sum = 0.0;
     double cost_ms_max = 0.0;
@@ -71,9 +76,14 @@ class MosaickerComponent : public core::Component {
   void declare_outputs(const core::Params& params);
   void on_image(const sensor_msgs::msg::Image& msg);
   void warn_bad_input(const std::string& why);
+  void predict_across_gap(std::int64_t stamp_ns);
+  std::optional<Eigen::Vector3d> camera_tip_at(std::int64_t stamp_ns) const;
   void publish_shift(const MosaicStep& step, std::int64_t stamp_ns);
   void track_region(const MosaicStep& step);
   void on_request(const endoscan_msgs::msg::ScanRequest& msg);
+  void on_status(const endoscan_msgs::msg::ScanStatus& msg);
+  void switch_region(const std::string& region_id);
+  bool executive_moving() const;
   void on_camera_pose(const geometry_msgs::msg::PoseStamped& msg);
   void take_origin_pose();
   void publish_mosaic();
@@ -109,11 +119,14 @@ class MosaickerComponent : public core::Component {
   endoscan_msgs::msg::MosaicInfo info_msg_;
   sensor_msgs::msg::Image image_msg_;
   std::chrono::steady_clock::time_point last_summary_;
+  std::string executive_state_;          ///< newest /scan/status state
+  std::chrono::steady_clock::time_point executive_state_time_;
   std::shared_ptr<core::Publisher<endoscan_msgs::msg::MosaicShift>> shift_pub_;
   std::shared_ptr<core::Publisher<sensor_msgs::msg::Image>> image_pub_;
   std::shared_ptr<core::Publisher<endoscan_msgs::msg::MosaicInfo>> info_pub_;
   std::shared_ptr<core::Subscription<sensor_msgs::msg::Image>> image_sub_;
   std::shared_ptr<core::Subscription<endoscan_msgs::msg::ScanRequest>> request_sub_;
+  std::shared_ptr<core::Subscription<endoscan_msgs::msg::ScanStatus>> status_sub_;
   std::shared_ptr<core::Subscription<geometry_msgs::msg::PoseStamped>> pose_sub_;
   std::shared_ptr<core::Timer> publish_timer_, stats_timer_;
 };

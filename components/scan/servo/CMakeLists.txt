@@ -4,10 +4,12 @@
 find_package(Eigen3 REQUIRED NO_MODULE)
 
 add_library(endoscan_servo STATIC
+  src/camera_correction.cpp
   src/pose_interpolation.cpp
   src/servo_checks.cpp
   src/servo_law.cpp
   src/servo_transforms.cpp
+  src/timed_path.cpp
   src/waypoint_follower.cpp)
 target_include_directories(endoscan_servo PUBLIC include PRIVATE src)
 target_link_libraries(endoscan_servo

@@ -50,6 +50,7 @@ void declare_devices(const core::Params& p, WorldConfig* world) {
   world->stereo_renderer.noise_sigma_grey =
       p.declare("camera.noise_sigma", 2.5, "Laparoscope image noise (grey levels)", {0.0, 20.0});
   world->pcle.fov_um = p.declare("pcle.fov_um", 240.0, "Endomicroscope field of view", {50.0, 1000.0});
+  world->pcle.image_rotation_deg = p.declare("pcle.image_rotation_deg", 0.0, "pCLE image roll about z_D (R_D^I), deg", {-180.0, 180.0});
   world->pcle.read_noise_dn = p.declare("pcle.read_noise_dn", 1.5, "Read noise", {0.0, 50.0});
   world->pcle.seed = static_cast<std::uint32_t>(
       p.declare("pcle.seed", 1, "Seed of the endomicroscope's noise", {0.0, 1e9}));

@@ -30,6 +30,7 @@ struct SimComponent::Publishers {
   std::shared_ptr<core::Publisher<sensor_msgs::msg::CameraInfo>> left_info, right_info;
   std::shared_ptr<core::Publisher<rosgraph_msgs::msg::Clock>> clock;
   std::shared_ptr<core::Publisher<PoseStamped>> truth_tip, truth_marker, truth_ee, truth_tracker;
+  std::shared_ptr<core::Publisher<std_msgs::msg::Bool>> divot_engaged;
 };
 
 SimComponent::SimComponent(core::Node& node, const core::Params& params) : node_(node) {
@@ -48,6 +49,7 @@ SimComponent::SimComponent(core::Node& node, const core::Params& params) : node_
   sim_time_ns_ = start_time_ns_;
   publish_camera_info();
   publish_operating_state();
+  publish_divot_state();
   node.log().info("endomicroscope frame server on 127.0.0.1:{}; {}x real time",
                   frame_server_->port(), rates_.real_time_factor);
   thread_ = std::thread([this] { run(); });
@@ -82,6 +84,7 @@ void SimComponent::create_publishers() {
   pub_->truth_ee = n.create_publisher<PoseStamped>("/sim/truth/end_effector", Q::default_profile());
   pub_->truth_tracker = n.create_publisher<PoseStamped>("/sim/truth/optical_tracker", Q::default_profile());
   pub_->truth_depth = n.create_publisher<sensor_msgs::msg::Image>("/sim/truth/left_depth", Q::latched());
+  pub_->divot_engaged = n.create_publisher<std_msgs::msg::Bool>("/sim/PSM1/divot_engaged", Q::latched());
 }
 
 void SimComponent::create_subscriptions() {
@@ -109,6 +112,16 @@ void SimComponent::create_subscriptions() {
             const std::string& command = msg.string();
             post_command([command](World& world) { world.psm().state_command(command); });
           })));
+  // Sim only (a real dVRK has no such topic): true seats the tip in a divot where it is, false lifts it.
+  subscriptions_.push_back(node_.create_subscription<std_msgs::msg::Bool>(
+      "/sim/PSM1/divot", core::QosProfile::default_profile(),
+      std::function<void(const std_msgs::msg::Bool&)>([this](const std_msgs::msg::Bool& msg) {
+        const bool engage = msg.data();
+        post_command([engage](World& world) {
+          if (engage) world.psm().engage_divot(world.T_ee_tip().translation());
+          else world.psm().release_divot();
+        });
+      })));
 }
 
 void SimComponent::post_command(std::function<void(World&)> command) {
@@ -133,6 +146,8 @@ bool SimComponent::due(double rate_hz, std::uint64_t tick_index) const {
 void SimComponent::run() {
   auto wall_start = std::chrono::steady_clock::now();
   auto last_report = wall_start;
+  const auto first_wall = wall_start;
+  std::int64_t sim_at_report_ns = sim_time_ns_;
   for (std::uint64_t tick_index = 1; running_.load(); ++tick_index) {
     try {
       tick(tick_index);
@@ -148,11 +163,16 @@ void SimComponent::run() {
     // simulated time would look like a clock jump to every component on /clock.
     if (now - target > kMaxLag) wall_start += now - target;
     if (now - last_report > std::chrono::seconds(10)) {
-      const double wall_s = std::chrono::duration<double>(now - wall_start).count();
-      node_.log().info("simulated {:.1f} s in {:.1f} s ({:.2f}x real time)",
-                       static_cast<double>(sim_elapsed.count()) * 1e-9, wall_s,
-                       static_cast<double>(sim_elapsed.count()) * 1e-9 / wall_s);
+      // Over the last period, not since the start: wall_start moves on after each stall, so
+      // a ratio since the start would read 1x however far behind a loaded machine falls.
+      const double period_wall_s = std::chrono::duration<double>(now - last_report).count();
+      const double period_sim_s = static_cast<double>(sim_time_ns_ - sim_at_report_ns) * 1e-9;
+      node_.log().info("simulated {:.1f} s in {:.1f} s ({:.2f}x real time over the last {:.0f} s)",
+                       static_cast<double>(sim_elapsed.count()) * 1e-9,
+                       std::chrono::duration<double>(now - first_wall).count(), period_sim_s / period_wall_s,
+                       period_wall_s);
       last_report = now;
+      sim_at_report_ns = sim_time_ns_;
     }
   }
 }
@@ -162,6 +182,7 @@ void SimComponent::tick(std::uint64_t tick_index) {
   apply_commands();
   world_->step(kTickS);
   if (world_->psm().take_operating_state_changed()) publish_operating_state();
+  if (world_->psm().divot_engaged() != divot_published_) publish_divot_state();
   if (due(rates_.clock_hz, tick_index)) publish_clock();
   if (due(rates_.psm_hz, tick_index)) {
     publish_psm();
@@ -196,6 +217,13 @@ void SimComponent::publish_operating_state() {
   state.is_homed(world_->psm().is_homed());
   state.is_busy(world_->psm().is_busy());
   pub_->operating_state->publish(state);
+}
+
+void SimComponent::publish_divot_state() {
+  divot_published_ = world_->psm().divot_engaged();
+  std_msgs::msg::Bool engaged;
+  engaged.data(divot_published_);
+  pub_->divot_engaged->publish(engaged);
 }
 
 void SimComponent::publish_tf() {

@@ -23,7 +23,9 @@ namespace endoscan::sim {
 /// server (as the real one serves them; pcle_bridge turns them into /pcle/image). It alone
 /// publishes ground truth, under /sim/truth/..., and /clock, so other components can run on
 /// simulated time faster or slower than real time. Commands arrive on the executor thread and
-/// are queued for the world thread, which owns the World.
+/// are queued for the world thread, which owns the World. Sim only, for the pivot calibration:
+/// /sim/PSM1/divot (std_msgs/Bool) seats the probe's true tip in a divot where it is (true) or
+/// lifts it out (false), see PsmSim::engage_divot; /sim/PSM1/divot_engaged (latched) says which.
 class SimComponent : public core::Component {
  public:
   SimComponent(core::Node& node, const core::Params& params);
@@ -40,6 +42,7 @@ class SimComponent : public core::Component {
   void apply_commands();
   void publish_psm();
   void publish_operating_state();
+  void publish_divot_state();
   void publish_tf();
   void publish_stereo();
   void publish_pcle(std::uint64_t frame_index);
@@ -59,6 +62,7 @@ class SimComponent : public core::Component {
   std::deque<std::function<void(World&)>> commands_;
   std::int64_t start_time_ns_ = 0;
   std::int64_t sim_time_ns_ = 0;
+  bool divot_published_ = false;  ///< the last /sim/PSM1/divot_engaged sent
   std::uint64_t pcle_frames_ = 0;  ///< frames served, the frame protocol's sequence
   Pose last_tip_camera_ = Pose::Identity();
   Pose tip_at_last_camera_frame_ = Pose::Identity();

@@ -12,6 +12,7 @@ namespace endoscan::sim {
 namespace {
 
 constexpr double kUmPerM = 1e6;
+constexpr double kPi = 3.141592653589793;
 constexpr double kFwhmToSigma = 1.0 / 2.3548200450309493;
 constexpr double kMarchStepM = 2e-4;   // surface search step along the axis (features >> this)
 constexpr int kBisections = 48;
@@ -44,6 +45,8 @@ void validate(const PcleRendererConfig& c) {
   require(c.dark_offset_dn >= 0.0 && c.dark_offset_dn <= 255.0, "dark_offset_dn", "must be in [0, 255]");
   require(c.supersample >= 1 && c.supersample <= 4, "supersample", "must be in [1, 4]");
   require(c.max_range_mm > 0.0 && c.max_range_mm <= 1000.0, "max_range_mm", "must be in (0, 1000]");
+  require(std::isfinite(c.image_rotation_deg) && std::abs(c.image_rotation_deg) <= 180.0, "image_rotation_deg",
+          "must be in [-180, 180]");
 }
 
 FibreBundleConfig bundle_config(const PcleRendererConfig& c) {
@@ -52,6 +55,10 @@ FibreBundleConfig bundle_config(const PcleRendererConfig& c) {
   b.height_px = c.height_px;
   b.disc_diameter_px = c.width_px;  // the field of view is the bundle's image circle
   return b;
+}
+
+Eigen::Matrix3d rotation_about_z(double deg) {
+  return Eigen::AngleAxisd(deg * kPi / 180.0, Vec3::UnitZ()).toRotationMatrix();
 }
 
 void validate_pose(const Pose& T) {
@@ -125,7 +132,8 @@ PcleRenderer::PcleRenderer(const PcleRendererConfig& config, const Surface& surf
       surface_(surface),
       texture_(texture),
       bundle_(bundle_config(config)),
-      pixel_um_(config.fov_um / config.width_px) {
+      pixel_um_(config.fov_um / config.width_px),
+      R_tip_image_(rotation_about_z(config.image_rotation_deg)) {
   fill_normal_quantiles(normal_quantiles_);
 }
 
@@ -181,7 +189,8 @@ std::optional<PcleFrameGeometry> PcleRenderer::geometry(const Pose& T_tissue_tip
   PcleFrameGeometry g;
   g.contact = contact(T_tissue_tip);
   const Vec3& n = g.contact.normal_tissue;
-  const Eigen::Matrix3d R = T_tissue_tip.linear();
+  // The frame's axes: columns along R.col(0), rows along R.col(1); z is the probe axis either way.
+  const Eigen::Matrix3d R = T_tissue_tip.linear() * R_tip_image_;
   const double zn = R.col(2).dot(n);
   if (!g.contact.surface_found || -zn < kMinCosIncidence) return std::nullopt;
   // Pixel steps on the image plane, projected along z_D onto the tangent plane (um).

@@ -13,6 +13,7 @@ namespace {
 // The motors count as "at home" within this of the home joints (rad, or m for insertion).
 constexpr double kAtHomeTolerance = 1e-3;
 constexpr double kPi = 3.14159265358979323846;
+constexpr double kMaxDivotTipOffsetM = 0.1;  // a tip farther from E than this is a unit mistake
 
 void require(bool ok, const char* field, const char* why) {
   if (!ok) throw std::invalid_argument(std::string("PsmSimConfig.") + field + ": " + why);
@@ -36,6 +37,10 @@ void validate(const PsmSimConfig& c, const PsmKinematics& k) {
   require(positive(c.move_velocity), "move_velocity", "must be > 0 per joint");
   require(c.min_move_duration_s >= 0.0 && c.min_move_duration_s < 10.0, "min_move_duration_s", "must be in [0, 10) s");
   require(c.max_events >= 1, "max_events", "must be >= 1");
+  require(c.divot_gain_per_s > 0.0 && c.divot_gain_per_s <= 100.0, "divot_gain_per_s", "must be in (0, 100] /s");
+  require(c.divot_seated_m > 0.0 && c.divot_seated_m < 1e-3, "divot_seated_m", "must be in (0, 1e-3) m");
+  require(c.divot_seat_timeout_s >= 0.0 && c.divot_seat_timeout_s < 60.0, "divot_seat_timeout_s",
+          "must be in [0, 60) s");
 }
 
 std::string format(const char* pattern, double a, double b = 0.0) {
@@ -78,6 +83,8 @@ PsmCommandResult PsmSim::state_command(const std::string& command) {
   // Powering up holds where the arm is; anything that ends busy-ness ends the motion with it.
   if (!was_powered && crtk_.is_powered()) setpoint_ = plant_.motor_joints();
   if (!crtk_.is_busy()) move_.reset();
+  // Homing, or leaving ENABLED, lifts the tip out of the divot (home is a joint pose, not a pivot).
+  if (divot_ && (command == "home" || !crtk_.ready())) release_divot();
   if (command == "home") plan_move(config_.home_joints);
   if (result.changed) push_event(PsmEvent::Level::kStatus, "operating state: " + crtk_.describe());
   refresh_outputs();
@@ -134,6 +141,8 @@ PsmCommandResult PsmSim::command_pose(MotionKind kind, const Vec3& position_m, c
   if (auto ignored = check_ready(what)) return *ignored;
   Pose goal;
   std::string why = parse_pose(position_m, q_xyzw, goal);
+  // In the divot only the rotation is the user's: the position is what keeps the tip seated.
+  if (why.empty() && divot_) goal = divot_->nominal_goal(goal.linear());
   if (why.empty() && kind == MotionKind::kServo) why = check_jump(goal);
   PsmJoints q_goal;
   if (why.empty()) why = solve_goal(goal, q_goal);
@@ -141,6 +150,7 @@ PsmCommandResult PsmSim::command_pose(MotionKind kind, const Vec3& position_m, c
   if (kind == MotionKind::kServo) {
     move_.reset();  // a direct setpoint pre-empts a planned move, as on the dVRK
     setpoint_ = q_goal;
+    divot_rotation_ = goal.linear();
   } else {
     plan_move(q_goal);
   }
@@ -166,8 +176,12 @@ std::string PsmSim::check_jump(const Pose& goal) const {
 }
 
 std::string PsmSim::solve_goal(const Pose& goal, PsmJoints& q) const {
-  const PsmIkResult ik = kinematics_.inverse(goal);
+  PsmIkResult ik = kinematics_.inverse(goal);
   if (!ik.ok) return ik.error;
+  // The roll turns more than a full turn: of the angles equal modulo 2 pi, the dVRK follows
+  // the one nearest to where it is, never a whole turn away across the branch cut.
+  constexpr int kRoll = 3;
+  ik.joints[kRoll] += 2.0 * kPi * std::round((setpoint_[kRoll] - ik.joints[kRoll]) / (2.0 * kPi));
   const PsmJoints excess = kinematics_.limit_excess(ik.joints);
   const PsmKinematicsConfig& k = kinematics_.config();
   for (int i = 0; i < 6; ++i) {
@@ -192,6 +206,48 @@ PsmCommandResult PsmSim::reject(const char* what, const std::string& why) {
 void PsmSim::plan_move(const PsmJoints& goal) {
   const double longest_s = ((goal - setpoint_).cwiseAbs().array() / config_.move_velocity.array()).maxCoeff();
   move_ = JointMove{setpoint_, goal, std::max(config_.min_move_duration_s, longest_s), 0.0};
+  divot_seat_wait_s_ = 0.0;
+}
+
+PsmCommandResult PsmSim::engage_divot(const Vec3& tip_in_ee_m) {
+  if (auto ignored = check_ready("engage_divot")) return *ignored;
+  if (!tip_in_ee_m.allFinite() || tip_in_ee_m.norm() > kMaxDivotTipOffsetM) {
+    const std::string reason = "engage_divot ignored: the tip must be finite and within 0.1 m of the end effector";
+    push_event(PsmEvent::Level::kWarning, reason);
+    return {PsmCommandStatus::kIgnored, reason};
+  }
+  const Pose setpoint_cp = kinematics_.forward(setpoint_);
+  divot_.emplace(plant_.true_pose(), setpoint_cp, tip_in_ee_m, config_.divot_gain_per_s);
+  divot_rotation_ = setpoint_cp.linear();
+  const Vec3& p = divot_->point_base_m();
+  push_event(PsmEvent::Level::kStatus, format("tip seated in a divot at [%.2f, %.2f, ", p.x() * 1e3, p.y() * 1e3) +
+                                           format("%.2f] mm (base): goals are orientations about it", p.z() * 1e3));
+  return {PsmCommandStatus::kApplied, {}};
+}
+
+void PsmSim::release_divot() {
+  if (!divot_) return;
+  divot_.reset();
+  push_event(PsmEvent::Level::kStatus, "tip lifted out of the divot: goals are poses again");
+}
+
+double PsmSim::divot_tip_error_m() const { return divot_ ? divot_->tip_error_m(plant_.true_pose()) : 0.0; }
+
+void PsmSim::hold_tip_in_divot(double dt_s) {
+  if (!divot_ || crtk_.state() != CrtkState::kEnabled) return;
+  divot_->push(plant_.true_pose(), dt_s);
+  PsmJoints q;
+  // Unreachable (the divot at a joint stop): keep the last setpoint, as a hand would stop there.
+  if (solve_goal(divot_->nominal_goal(divot_rotation_), q).empty()) setpoint_ = q;
+}
+
+bool PsmSim::divot_seated(double dt_s) {
+  if (!divot_ || divot_->tip_error_m(plant_.true_pose()) < config_.divot_seated_m) return true;
+  divot_seat_wait_s_ += dt_s;
+  if (divot_seat_wait_s_ < config_.divot_seat_timeout_s) return false;
+  push_event(PsmEvent::Level::kWarning, format("move_cp ended with the tip %.4f mm from the divot",
+                                               divot_->tip_error_m(plant_.true_pose()) * 1e3));
+  return true;
 }
 
 void PsmSim::step(double dt_s) {
@@ -205,12 +261,14 @@ void PsmSim::step(double dt_s) {
 }
 
 void PsmSim::substep(double dt_s) {
+  if (divot_ && !crtk_.ready()) release_divot();  // a fault or disable drops the tool out of the divot
   if (!crtk_.is_powered()) {
     // Unpowered, the arm stays where it is (re-enabling sets the setpoint to it, no jump).
     plant_.hold();
     return;
   }
   advance_move(dt_s);
+  hold_tip_in_divot(dt_s);
   plant_.step(setpoint_, dt_s);
   check_tracking();
   const bool at_home =
@@ -223,7 +281,8 @@ void PsmSim::advance_move(double dt_s) {
   move_->elapsed_s += dt_s;
   const double tau = std::min(1.0, move_->elapsed_s / move_->duration_s);
   setpoint_ = move_->start + (move_->goal - move_->start) * quintic(tau);
-  if (tau < 1.0) return;
+  if (divot_) divot_rotation_ = kinematics_.forward(setpoint_).linear();
+  if (tau < 1.0 || !divot_seated(dt_s)) return;
   move_.reset();
   if (crtk_.set_motion_busy(false)) push_event(PsmEvent::Level::kStatus, "operating state: " + crtk_.describe());
 }

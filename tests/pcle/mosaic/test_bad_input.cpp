@@ -77,6 +77,46 @@ TEST(MosaickerBadInput, DarkFramesHoldPositionAndKeepTheMosaic) {
   EXPECT_NEAR(back.y_px, 5.0, 0.2);
 }
 
+// Out of contact the probe moves on, here 90 px down and back along the row: more than the
+// lost search reaches. An outside estimate 12 px off lets the frame be found against the
+// frames it overlaps; where nothing was imaged before, the frame is placed at the estimate.
+TEST(MosaickerBadInput, AnOutsideEstimateBridgesAGapLongerThanTheSearch) {
+  Mosaicker m;
+  const cv::Point2d first(250, 200);
+  for (int i = 0; i <= 100; ++i) ASSERT_TRUE(m.process(frame_at(first + cv::Point2d(3 * i, 0)), i).valid);
+  for (int i = 0; i < 20; ++i) EXPECT_FALSE(m.process(cv::Mat::zeros(300, 300, CV_8UC1), 200 + i).valid);
+  const cv::Point2d resumed(430, 290);  // 90 px below the row, half way back along it
+  ASSERT_TRUE(m.lost());
+  m.predict_lost_position(resumed - first + cv::Point2d(8, -9));
+  const MosaicStep found = m.process(frame_at(resumed), 300);
+  ASSERT_TRUE(found.valid) << found.message;
+  EXPECT_NE(found.status, MosaicStatus::kPlaced);
+  EXPECT_NEAR(found.x_px, resumed.x - first.x, 0.3);
+  EXPECT_NEAR(found.y_px, resumed.y - first.y, 0.3);
+  EXPECT_FALSE(m.lost());
+  // Gone to where nothing was imaged: placed at the estimate, then tracked from there.
+  for (int i = 0; i < 5; ++i) EXPECT_FALSE(m.process(cv::Mat::zeros(300, 300, CV_8UC1), 400 + i).valid);
+  const cv::Point2d far(700, 800);
+  m.predict_lost_position(far - first + cv::Point2d(5, 4));
+  const MosaicStep placed = m.process(frame_at(far), 500);
+  ASSERT_TRUE(placed.valid);
+  EXPECT_EQ(placed.status, MosaicStatus::kPlaced);
+  EXPECT_NEAR(placed.x_px, far.x - first.x + 5, 1e-9);
+  const MosaicStep next = m.process(frame_at(far + cv::Point2d(3, 0)), 501);
+  ASSERT_TRUE(next.valid);
+  EXPECT_NEAR(next.x_px - placed.x_px, 3.0, 0.2);
+}
+
+// Without an estimate the first frame after such a gap is not found near the held position.
+TEST(MosaickerBadInput, WithoutAnEstimateALongGapLeavesTheFrameUnplaced) {
+  Mosaicker m;
+  const cv::Point2d first(250, 200);
+  for (int i = 0; i <= 100; ++i) ASSERT_TRUE(m.process(frame_at(first + cv::Point2d(3 * i, 0)), i).valid);
+  EXPECT_FALSE(m.process(cv::Mat::zeros(300, 300, CV_8UC1), 200).valid);
+  const MosaicStep step = m.process(frame_at({700, 800}), 300);
+  EXPECT_FALSE(step.valid && std::hypot(step.x_px - 450.0, step.y_px - 600.0) < 2.0);
+}
+
 TEST(MosaickerBadInput, FlatFrameIsLowTexture) {
   Mosaicker m;
   const MosaicStep flat = m.process(cv::Mat(300, 300, CV_8UC1, cv::Scalar(120)), 0);

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
@@ -91,6 +92,51 @@ StartPose plan_ok(const SurfaceCloud& cloud, const Eigen::Vector3d& target,
   const auto status = endoscan::scan::plan_start_pose(cloud, target, options, &pose);
   EXPECT_TRUE(status.is_ok()) << status.message();
   return pose;
+}
+
+/// The marker as the sim mounts it: 13 mm off the axis on the -y_D side, 15.5 mm back from the
+/// tip, its face (+z_M) looking along -y_D turned 40 deg toward -z_D.
+Eigen::Isometry3d marker_on_probe() {
+  Eigen::Matrix3d R;
+  R.col(0) = -Eigen::Vector3d::UnitX();
+  R.col(1) = -Eigen::Vector3d::UnitZ();
+  R.col(2) = -Eigen::Vector3d::UnitY();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = R * Eigen::AngleAxisd(-40.0 / kRadToDeg, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.0, -0.013, -0.0155);
+  return T;
+}
+
+/// Angle between the marker's face and the direction from it to the camera, deg.
+double marker_view_deg(const Eigen::Isometry3d& T_camera_tip, const Eigen::Isometry3d& T_tip_marker) {
+  const Eigen::Isometry3d T_camera_marker = T_camera_tip * T_tip_marker;
+  return angle_deg(T_camera_marker.linear().col(2), -T_camera_marker.translation());
+}
+
+// Which roll about the normal keeps the marker in the camera's view depends on the scene: the
+// planner takes the one that turns its face most directly toward the camera.
+TEST(StartPose, FaceMarkerRollsTheMarkerTowardTheCamera) {
+  const Plane plane;
+  const SurfaceCloud cloud = plane.cloud(0.2e-3, 1, 0.05);
+  StartPoseOptions options;
+  options.T_tip_marker = marker_on_probe();
+  const StartPose pose = plan_ok(cloud, plane.point, options);
+  const StartPose plain = plan_ok(cloud, plane.point);
+  EXPECT_LT(angle_deg(pose.T_camera_tip.linear().col(2), -plane.normal), 0.5);  // still normal to the surface
+  EXPECT_LT((pose.T_camera_tip.translation() - plain.T_camera_tip.translation()).norm(), 1e-12);
+  const double chosen_deg = marker_view_deg(pose.T_camera_tip, *options.T_tip_marker);
+  EXPECT_NEAR(pose.marker_view_angle_deg, chosen_deg, 1e-9);
+  double best_deg = 180.0, worst_deg = 0.0;
+  for (int quarter_deg = 0; quarter_deg < 4 * 360; ++quarter_deg) {
+    const double roll_rad = 0.25 * quarter_deg / kRadToDeg;
+    const Eigen::Isometry3d turned = plain.T_camera_tip * Eigen::AngleAxisd(roll_rad, Eigen::Vector3d::UnitZ());
+    best_deg = std::min(best_deg, marker_view_deg(turned, *options.T_tip_marker));
+    worst_deg = std::max(worst_deg, marker_view_deg(turned, *options.T_tip_marker));
+  }
+  EXPECT_LE(chosen_deg, best_deg + 0.5) << "a whole degree of roll from the best";
+  EXPECT_GT(worst_deg, 75.0) << "the test needs a roll at which the marker is seen edge-on";
+  EXPECT_LT(chosen_deg, 35.0);
+  EXPECT_EQ(plain.marker_view_angle_deg, -1.0);
 }
 
 TEST(StartPose, NoisyTiltedPlane) {

@@ -22,7 +22,7 @@ StereoCalibrationOptions opencv_sample_options() {
   StereoCalibrationOptions options;
   const std::string dir = OPENCV_SAMPLE_DATA_DIR;
   for (int i = 1; i <= 14; ++i) {
-    char index[8];
+    char index[16];  // room for any int: GCC's -O1 format check counts 11 characters
     std::snprintf(index, sizeof(index), "%02d", i);
     const std::string left = dir + "/left" + index + ".jpg";
     const std::string right = dir + "/right" + index + ".jpg";

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -201,19 +202,6 @@ Status check_writable_value(const std::string& path, const std::string& key, dou
                        std::to_string(value) + "; not written");
 }
 
-Status write_file(const std::string& path, const std::string& text) {
-  std::error_code error;
-  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
-  if (!parent.empty()) std::filesystem::create_directories(parent, error);
-  if (error) return Status::error(path + ": cannot create folder: " + error.message());
-  std::ofstream file(path);
-  if (!file) return Status::error(path + ": cannot open for writing");
-  file << text;
-  file.close();
-  if (!file) return Status::error(path + ": write failed");
-  return Status::ok();
-}
-
 const char* const kTransformComment =
     "# Transforms follow ROS/tf: T_a_b maps coordinates in frame b into frame a.\n"
     "# translation_m in metres, rotation_xyzw a unit quaternion [x, y, z, w].\n";
@@ -274,7 +262,7 @@ Status write_hand_eye_calibration(const std::string& path, const HandEyeCalibrat
       << "residual_rot_deg_rms: " << r.residual_rot_deg_rms << "\n"
       << "method: " << quoted(calibration.method) << "\n"
       << "created: " << quoted(calibration.created) << "\n";
-  return write_file(path, out.str());
+  return write_calibration_file(path, out.str());
 }
 
 Status read_hand_eye_calibration(const std::string& path, HandEyeCalibration* out) {
@@ -303,7 +291,7 @@ Status write_probe_tip_calibration(const std::string& path,
       << "residual_mm_rms: " << calibration.residual_mm_rms << "\n"
       << "method: " << quoted(calibration.method) << "\n"
       << "created: " << quoted(calibration.created) << "\n";
-  return write_file(path, out.str());
+  return write_calibration_file(path, out.str());
 }
 
 Status read_probe_tip_calibration(const std::string& path, ProbeTipCalibration* out) {
@@ -313,6 +301,28 @@ Status read_probe_tip_calibration(const std::string& path, ProbeTipCalibration* 
   ProbeTipCalibration calibration;
   if (Status s = parse_probe_tip(root, Where{path}, &calibration); !s) return s;
   *out = calibration;
+  return Status::ok();
+}
+
+std::string utc_timestamp() {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char text[32];
+  std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &utc);
+  return text;
+}
+
+Status write_calibration_file(const std::string& path, const std::string& text) {
+  std::error_code error;
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  if (!parent.empty()) std::filesystem::create_directories(parent, error);
+  if (error) return Status::error(path + ": cannot create folder: " + error.message());
+  std::ofstream file(path);
+  if (!file) return Status::error(path + ": cannot open for writing");
+  file << text;
+  file.close();
+  if (!file) return Status::error(path + ": write failed");
   return Status::ok();
 }
 

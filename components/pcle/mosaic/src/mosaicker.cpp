@@ -25,6 +25,7 @@ const char* to_string(MosaicStatus status) {
     case MosaicStatus::kOk: return "ok";
     case MosaicStatus::kFirstFrame: return "first_frame";
     case MosaicStatus::kRelocalised: return "relocalised";
+    case MosaicStatus::kPlaced: return "placed";
     case MosaicStatus::kBadInput: return "bad_input";
     case MosaicStatus::kDark: return "dark";
     case MosaicStatus::kLowTexture: return "low_texture";
@@ -52,6 +53,7 @@ void Mosaicker::reset() {
   reference_slot_ = -1;
   position_px_ = velocity_px_ = cv::Point2d();
   lost_ = false;
+  lost_prediction_px_.reset();
   drift_applied_ = false;
   tracked_frames_ = 0;
   frame_index_ = 0;
@@ -154,6 +156,9 @@ int Mosaicker::sticky_reference(cv::Point2d predicted_px) const {
 }
 
 bool Mosaicker::register_frame(MosaicStep& step) {
+  // The outside estimate says the probe left the held position's search: a match there would
+  // be a false one.
+  if (lost_ && lost_prediction_px_) return register_at_prediction(step);
   const cv::Point2d predicted = position_px_ + (lost_ ? cv::Point2d() : velocity_px_);
   int ref = sticky_reference(predicted);
   if (ref < 0) {
@@ -203,6 +208,39 @@ bool Mosaicker::register_frame(MosaicStep& step) {
   return true;
 }
 
+// Around the outside estimate, against the recent frames near it, then the keyframes; else
+// placed there. A gap the probe crossed more than a field
+// of view in leaves nothing near the held position to register against.
+bool Mosaicker::register_at_prediction(MosaicStep& step) {
+  const cv::Point2d predicted = *lost_prediction_px_;
+  const int ref = choose_reference(predicted);
+  if (ref >= 0) {
+    const HistoryEntry& reference = history_[static_cast<std::size_t>(ref)];
+    const PairMatch m =
+        registrar_.match(current_, reference.frame, predicted - reference.position_px, options_.lost_search_px);
+    if (registrar_.confident(m)) {
+      reference_slot_ = ref;
+      step.ncc = m.ncc;
+      accept(step, reference.position_px + m.offset_px);
+      return true;
+    }
+  }
+  if (options_.drift_correction) {
+    const DriftObservation found = drift_.relocalise(registrar_, current_, predicted, options_.lost_search_px);
+    if (found.matched) {
+      step.ncc = found.ncc;
+      accept(step, found.position_px);
+      step.status = MosaicStatus::kRelocalised;
+      return true;
+    }
+  }
+  step.ncc = 0.0;
+  accept(step, predicted);
+  step.status = MosaicStatus::kPlaced;
+  step.message = "placed at the outside estimate: nothing registered across the gap";
+  return true;
+}
+
 cv::Point2d Mosaicker::close_loop(MosaicStep& step, cv::Point2d position_px) {
   if (!options_.drift_correction) {
     return {};
@@ -228,6 +266,7 @@ void Mosaicker::accept(MosaicStep& step, cv::Point2d position_px) {
   position_px_ = position;
   canvas_.add(core_removed_, position);
   lost_ = false;
+  lost_prediction_px_.reset();
   step.valid = true;
   step.status = MosaicStatus::kOk;
   step.message.clear();

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -47,6 +48,7 @@ class CellGrid {
   }
 
   bool gap(int i, int j) const { return region_[index(i, j)] && !covered_[index(i, j)]; }
+  Eigen::Vector2d centre_um(int i, int j) const { return {centre_um(i), centre_um(j)}; }
   bool in_region(int i, int j) const { return region_[index(i, j)]; }
   int size() const { return n_; }
   double cell_um() const { return cell_um_; }
@@ -194,9 +196,12 @@ Status validate(const CoverageOptions& options) {
   return detail::check_range("coverage", "cell_um", options.cell_um, 0.5, 100.0, "um");
 }
 
-Status compute_coverage(const std::vector<Eigen::Vector2d>& positions_m, RegionShape shape,
-                        double width_mm, const CoverageOptions& options, CoverageResult* out) {
-  if (out == nullptr) return Status::error("coverage: no output given (out is null)");
+namespace {
+
+/// The region's grid with every view of `positions_m` covered, after the checks both
+/// compute_coverage and plan_gap_views make.
+Status covered_grid(const std::vector<Eigen::Vector2d>& positions_m, RegionShape shape, double width_mm,
+                    const CoverageOptions& options, std::optional<CellGrid>* grid) {
   if (Status s = validate(options); !s) return s;
   if (Status s = detail::check_range("coverage", "width_mm", width_mm, 0.01, 50.0, "mm"); !s)
     return s;
@@ -205,13 +210,74 @@ Status compute_coverage(const std::vector<Eigen::Vector2d>& positions_m, RegionS
         "coverage: width_mm / cell_um gives more than 20000 cells a side; "
         "use a larger cell_um");
   }
-  CellGrid grid(shape, width_mm * kMmToUm, options.cell_um);
+  grid->emplace(shape, width_mm * kMmToUm, options.cell_um);
   for (const Eigen::Vector2d& p : positions_m) {
     if (!p.allFinite()) return Status::error("coverage: a position is not finite");
-    grid.cover(p.x() * kMToUm, p.y() * kMToUm, options.fov_um / 2.0);
+    (*grid)->cover(p.x() * kMToUm, p.y() * kMToUm, options.fov_um / 2.0);
   }
-  *out = summarise(grid);
   return Status::ok();
+}
+
+/// The gap cell farthest from any non-gap cell, if there is a gap.
+std::optional<Eigen::Vector2d> widest_gap_centre_um(const CellGrid& grid) {
+  const std::vector<double> distances = gap_distances(grid);
+  const int n = grid.size();
+  double best = 0.0;
+  std::optional<Eigen::Vector2d> centre;
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) {
+      const double d = distances[static_cast<std::size_t>(j + 1) * (n + 2) + i + 1];
+      if (!grid.gap(i, j) || d <= best) continue;
+      best = d;
+      centre = grid.centre_um(i, j);
+    }
+  }
+  return centre;
+}
+
+}  // namespace
+
+Status compute_coverage(const std::vector<Eigen::Vector2d>& positions_m, RegionShape shape,
+                        double width_mm, const CoverageOptions& options, CoverageResult* out) {
+  if (out == nullptr) return Status::error("coverage: no output given (out is null)");
+  std::optional<CellGrid> grid;
+  if (Status s = covered_grid(positions_m, shape, width_mm, options, &grid); !s) return s;
+  *out = summarise(*grid);
+  return Status::ok();
+}
+
+Status plan_gap_views(const std::vector<Eigen::Vector2d>& positions_m, RegionShape shape, double width_mm,
+                      const CoverageOptions& options, double view_radius_um, int max_views,
+                      std::vector<Eigen::Vector2d>* views_m) {
+  if (views_m == nullptr) return Status::error("coverage: no output given (views_m is null)");
+  if (!(view_radius_um > 0.0 && view_radius_um <= options.fov_um / 2.0)) {
+    return Status::error("coverage: view_radius_um must be in (0, fov_um / 2]");
+  }
+  if (max_views < 1) return Status::error("coverage: max_views must be at least 1");
+  std::optional<CellGrid> grid;
+  if (Status s = covered_grid(positions_m, shape, width_mm, options, &grid); !s) return s;
+  views_m->clear();
+  while (static_cast<int>(views_m->size()) < max_views) {
+    const std::optional<Eigen::Vector2d> centre_um = widest_gap_centre_um(*grid);
+    if (!centre_um) break;
+    grid->cover(centre_um->x(), centre_um->y(), view_radius_um);
+    views_m->push_back(*centre_um / kMToUm);
+  }
+  return Status::ok();
+}
+
+std::vector<Eigen::Vector2d> nearest_first(const Eigen::Vector2d& start, std::vector<Eigen::Vector2d> points) {
+  std::vector<Eigen::Vector2d> path;
+  Eigen::Vector2d here = start;
+  while (!points.empty()) {
+    const auto nearest = std::min_element(points.begin(), points.end(), [&here](const auto& a, const auto& b) {
+      return (a - here).squaredNorm() < (b - here).squaredNorm();
+    });
+    here = *nearest;
+    path.push_back(here);
+    points.erase(nearest);
+  }
+  return path;
 }
 
 Status compute_coverage(const std::vector<Waypoint>& local, const LocalTrajectoryOptions& plan,

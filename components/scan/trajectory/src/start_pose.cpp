@@ -47,6 +47,9 @@ Status pose_on_patch(const SurfacePatch& patch, const Eigen::Vector3d& point_m,
         "; choose a target facing the camera");
   }
   pose.T_camera_tip = surface_frame(pose.surface_point_m, pose.normal, options.reference_x);
+  if (options.T_tip_marker) {
+    pose.T_camera_tip = face_marker_to_camera(pose.T_camera_tip, *options.T_tip_marker, &pose.marker_view_angle_deg);
+  }
   pose.points_used = patch.inliers();
   pose.residual_mm_rms = patch.residual_mm_rms();
   *out = pose;
@@ -170,6 +173,22 @@ Status plan_start_pose(const SurfaceCloud& surface, const CameraRay& ray,
     }
   }
   return pose_on_patch(patch, hit_m, options, out);
+}
+
+Eigen::Isometry3d face_marker_to_camera(const Eigen::Isometry3d& T_camera_tip, const Eigen::Isometry3d& T_tip_marker,
+                                        double* view_angle_deg) {
+  Eigen::Isometry3d best = T_camera_tip;
+  double best_cos = -2.0;
+  for (int deg = 0; deg < 360; ++deg) {
+    const Eigen::Isometry3d turned = T_camera_tip * Eigen::AngleAxisd(deg * detail::kDegToRad, Eigen::Vector3d::UnitZ());
+    const Eigen::Isometry3d T_camera_marker = turned * T_tip_marker;
+    const double cos_view = T_camera_marker.linear().col(2).dot(-T_camera_marker.translation().normalized());
+    if (cos_view <= best_cos) continue;
+    best_cos = cos_view;
+    best = turned;
+  }
+  if (view_angle_deg != nullptr) *view_angle_deg = std::acos(std::clamp(best_cos, -1.0, 1.0)) / detail::kDegToRad;
+  return best;
 }
 
 }  // namespace endoscan::scan

@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace endoscan::geometry {
 
@@ -28,6 +29,15 @@ geometry_msgs::msg::PoseWithCovarianceStamped to_pose_with_covariance_stamped(
 /// `quaternion_tolerance` (a sender's bug, not rounding); a small deviation is normalised.
 core::Status from_pose_msg(const geometry_msgs::msg::Pose& msg, Eigen::Isometry3d* out,
                            double quaternion_tolerance = 1e-3);
+
+/// The poses of a nav_msgs/Path and, if `stamps_ns` is given, each pose's stamp. Any pose
+/// from_pose_msg() rejects fails the whole path, naming its index; the outputs are then empty.
+core::Status from_path_msg(const nav_msgs::msg::Path& msg, std::vector<Eigen::Isometry3d>* poses,
+                           std::vector<std::int64_t>* stamps_ns = nullptr);
+
+/// A pose given as 7 numbers, x y z (m) qx qy qz qw (a parameter such as `standby_pose`):
+/// checked as from_pose_msg() checks a message. Errors say what is wrong; `out` untouched.
+core::Status pose_from_xyz_quaternion(const std::vector<double>& values, Eigen::Isometry3d* out);
 
 /// The covariance of T * X for a constant X, given T's covariance, both in ROS's convention:
 /// position error in the parent frame and rotation error as a small rotation about the parent

@@ -39,6 +39,11 @@ struct PcleRendererConfig {
   double dark_offset_dn = 6.0;         ///< black level (real bundle images: 5.6-8 DN)
   int supersample = 1;                 ///< texture samples per pixel and axis (1-4)
   double max_range_mm = 30.0;          ///< contact() looks this far along +-z_D
+  /// R_D^I, in [-180, 180]: the frame is turned by this about z_D relative to the tip frame, as
+  /// a probe clamped in the adapter at an unknown roll. Positive turns the frame's column axis
+  /// from x_D toward y_D, so the mosaicker's image_rotation_deg (T_D^I = Rz) of the same value
+  /// undoes it. The honeycomb stays fixed in the image (it is the bundle, not the tissue).
+  double image_rotation_deg = 0.0;
   std::uint32_t seed = 1;              ///< noise; a frame is a function of (seed, frame_index)
   FibreBundleConfig bundle;            ///< the honeycomb; its size fields follow this config
 };
@@ -66,14 +71,14 @@ struct PcleFrameGeometry {
 };
 
 /// Renders endomicroscope frames from the tip pose in the tissue frame. Pixel (col, row) sits
-/// at ((col - (W-1)/2) p, (row - (H-1)/2) p) on the tip's image plane (x along x_D, y along
-/// y_D, p = fov_um / W) and is projected along z_D onto the surface. The 240 um field is a
-/// plane to the surface (sag ~3 um at the disc edge on a 2.3 mm bend radius), so the projection uses the
-/// tangent plane at the axis hit: the map is affine, the texture is sampled once per pixel
-/// and the frame costs ~2 ms. Then: lateral low-pass (optics), defocus and pressure blur,
-/// the Lorentzian axial response per pixel (out of contact = dark), pressure contrast loss,
-/// line-scan skew and smear along the motion, the bundle honeycomb, shot and read noise,
-/// mono8. Not thread-safe (scratch buffers); use one renderer per thread.
+/// at Rz(image_rotation_deg) ((col - (W-1)/2) p, (row - (H-1)/2) p) on the tip's image plane
+/// (at rotation 0: x along x_D, y along y_D; p = fov_um / W) and is projected along z_D onto
+/// the surface. The 240 um field is a plane to the surface (sag ~3 um at the disc edge on a
+/// 2.3 mm bend radius), so the projection uses the tangent plane at the axis hit: the map is
+/// affine, the texture is sampled once per pixel and the frame costs ~2 ms. Then: lateral
+/// low-pass (optics), defocus and pressure blur, the Lorentzian axial response per pixel (out
+/// of contact = dark), pressure contrast loss, line-scan skew and smear along the motion, the
+/// bundle honeycomb, shot and read noise, mono8. Not thread-safe (scratch buffers); use one renderer per thread.
 class PcleRenderer {
  public:
   /// Throws std::invalid_argument naming the field on a bad configuration.
@@ -113,6 +118,7 @@ class PcleRenderer {
   MicroTexture texture_;
   FibreBundle bundle_;
   double pixel_um_;
+  Eigen::Matrix3d R_tip_image_;  ///< R_D^I = Rz(image_rotation_deg): frame axes in the tip frame
   std::array<float, 4096> normal_quantiles_{};
   cv::Mat texture_buffer_, fine_buffer_, signal_buffer_;
 };

@@ -25,8 +25,10 @@ struct PsmKinematicsConfig {
   Vec3 rcm_position_m = Vec3::Zero();  ///< RCM in the base frame (the dVRK puts it at the origin)
   PsmJoints joint_zero_offset = PsmJoints::Zero();  ///< added to q before the geometry (rad, m)
   double insertion_scale = 1.0;        ///< effective insertion = scale * q3 (+ offset)
-  PsmJoints lower_limit = (PsmJoints() << -1.6, -0.9, 0.0, -3.14, -1.4, -1.4).finished();
-  PsmJoints upper_limit = (PsmJoints() << 1.6, 0.9, 0.24, 3.14, 1.4, 1.4).finished();
+  /// The roll turns +-260 deg, as the dVRK PSM's outer_roll (more than a turn: IK picks the
+  /// angle nearest to the current one).
+  PsmJoints lower_limit = (PsmJoints() << -1.6, -0.9, 0.0, -4.54, -1.4, -1.4).finished();
+  PsmJoints upper_limit = (PsmJoints() << 1.6, 0.9, 0.24, 4.54, 1.4, 1.4).finished();
 };
 
 /// Result of inverse kinematics: `ok` with the joints (limits not applied), or `error`.

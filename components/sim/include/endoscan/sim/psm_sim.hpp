@@ -4,6 +4,7 @@
 /// move_cp in; measured_cp, setpoint_cp, measured_js, operating_state out; and ground truth.
 
 #include "endoscan/sim/crtk_state_machine.hpp"
+#include "endoscan/sim/divot_constraint.hpp"
 #include "endoscan/sim/psm_error_model.hpp"
 #include "endoscan/sim/psm_kinematics.hpp"
 
@@ -35,6 +36,11 @@ struct PsmSimConfig {
   PsmJoints move_velocity = (PsmJoints() << 0.6, 0.6, 0.05, 1.5, 1.5, 1.5).finished();
   double min_move_duration_s = 0.1;  ///< so even a null move_cp shows is_busy true then false
   std::size_t max_events = 100;      ///< oldest events are dropped beyond this
+  /// Divot (hand-guided pivot): how fast the tip is pushed back into it, per s (with the servo's
+  /// 30 ms lag the loop is critically damped at ~8/s; 10 settles in ~0.3 s, slightly overshooting).
+  double divot_gain_per_s = 10.0;
+  double divot_seated_m = 5e-7;       ///< a move_cp ends once the true tip is this close to the divot
+  double divot_seat_timeout_s = 2.0;  ///< ... or this long after its trajectory, with a warning
 };
 
 enum class PsmCommandStatus {
@@ -76,6 +82,13 @@ struct PsmEvent {
 /// Outputs: measured_cp = FK_nominal(measured joints), setpoint_cp = FK_nominal(setpoint
 /// joints), measured_js, the operating state, and the ground truth true_cp = FK_true(actual
 /// joints) for /sim/truth only.
+///
+/// Divot (the physical pivot calibration: the tip rests in a divot, a person turns the tool):
+/// `engage_divot` seats the TRUE tip where it is; until `release_divot` (or "home", or leaving
+/// ENABLED), servo_cp and move_cp goals are orientations only: the arm realises each rotation
+/// with the position that keeps the true tip in the divot (DivotConstraint, closed on the true
+/// kinematics), and a move_cp stays busy until the tip is seated. measured_cp is unchanged, the
+/// nominal FK of the measured joints, so it shows the arm's kinematic errors as a pivot would.
 class PsmSim {
  public:
   /// Throws std::invalid_argument naming the field on a bad configuration.
@@ -87,6 +100,15 @@ class PsmSim {
   PsmCommandResult servo_cp(const Pose& T_base_ee);
   PsmCommandResult move_cp(const Vec3& position_m, const Eigen::Vector4d& quaternion_xyzw);
   PsmCommandResult move_cp(const Pose& T_base_ee);
+
+  /// Seats the true tip, at `tip_in_ee_m` in the true end-effector frame, in a divot where it is
+  /// now. Only when ENABLED and homed; a tip farther than 0.1 m from E is rejected (ignored).
+  PsmCommandResult engage_divot(const Vec3& tip_in_ee_m);
+  /// Lifts the tip out of the divot: goals are full poses again. No-op when not engaged.
+  void release_divot();
+  bool divot_engaged() const { return divot_.has_value(); }
+  /// The true tip's distance from the divot (m); 0 when not engaged.
+  double divot_tip_error_m() const;
 
   /// Advances simulation time by dt_s, in (0, 1] s; throws std::invalid_argument otherwise.
   void step(double dt_s);
@@ -129,6 +151,8 @@ class PsmSim {
   void plan_move(const PsmJoints& goal);
   void substep(double dt_s);
   void advance_move(double dt_s);
+  void hold_tip_in_divot(double dt_s);
+  bool divot_seated(double dt_s);
   void check_tracking();
   void refresh_outputs();
   void push_event(PsmEvent::Level level, const std::string& message);
@@ -140,6 +164,9 @@ class PsmSim {
   CrtkStateMachine crtk_;
   PsmJoints setpoint_;
   std::optional<JointMove> move_;
+  std::optional<DivotConstraint> divot_;
+  Eigen::Matrix3d divot_rotation_ = Eigen::Matrix3d::Identity();  ///< the nominal rotation goal in the divot
+  double divot_seat_wait_s_ = 0.0;  ///< since the move's trajectory ended, waiting for the tip to seat
   double time_s_ = 0.0;
   Pose measured_cp_ = Pose::Identity();
   Pose setpoint_cp_ = Pose::Identity();

@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <string>
+#include <optional>
 #include <vector>
 
 namespace endoscan::pcle {
@@ -20,6 +21,7 @@ enum class MosaicStatus {
   kOk,             ///< registered and blended
   kFirstFrame,     ///< started the region at (0, 0)
   kRelocalised,    ///< found again (after a lost frame) against a keyframe, blended
+  kPlaced,         ///< after a gap nothing registered across: placed at the outside estimate, blended
   kBadInput,       ///< wrong type or size: nothing changed
   kDark,           ///< out of contact: position held, mosaic kept
   kLowTexture,     ///< nothing to register on: position held
@@ -81,13 +83,20 @@ struct MosaickerOptions {
 /// valid value. The next frame is then searched over +-lost_search_px around that held
 /// position against the recent frames, and if that fails against the stored keyframes
 /// near it (kRelocalised); until one succeeds the frames stay invalid and the mosaic is kept.
-/// If the probe landed somewhere unrelated, call reset() to start a new region.
+/// If the probe landed somewhere unrelated, call reset() to start a new region. While lost,
+/// predict_lost_position() gives an outside estimate of where the probe is (the camera's track
+/// across a dark gap, which can be longer than the field of view): the frame is then searched
+/// around it instead of the held position, against the recent frames and the keyframes, and
+/// if nothing registers it is placed there (kPlaced) rather than stacked onto the held one.
 class Mosaicker {
  public:
   explicit Mosaicker(const MosaickerOptions& options = {});
 
   MosaicStep process(const cv::Mat& frame, std::int64_t stamp_ns);
   void reset();  ///< a new region: empty canvas, position 0, keyframes dropped
+  /// Where the next frame lies, mosaic px, by an outside estimate; used only while lost().
+  void predict_lost_position(cv::Point2d position_px) { lost_prediction_px_ = position_px; }
+  bool lost() const { return lost_; }
 
   const MosaicCanvas& canvas() const { return canvas_; }
   cv::Mat canvas_image() const { return canvas_.image(); }
@@ -102,6 +111,7 @@ class Mosaicker {
   MosaicStep reject(MosaicStep step, MosaicStatus status, std::string message);
   MosaicStep start(MosaicStep step);
   bool register_frame(MosaicStep& step);
+  bool register_at_prediction(MosaicStep& step);
   void accept(MosaicStep& step, cv::Point2d position_px);
   cv::Point2d close_loop(MosaicStep& step, cv::Point2d position_px);
   int choose_reference(cv::Point2d predicted_px) const;
@@ -128,6 +138,7 @@ class Mosaicker {
   cv::Point2d position_px_;    ///< last valid position
   cv::Point2d velocity_px_;    ///< last incremental shift, for the prediction
   bool lost_ = false;
+  std::optional<cv::Point2d> lost_prediction_px_;  ///< predict_lost_position(), until a frame is accepted
   bool drift_applied_ = false;  ///< some loop closure has moved this region's positions
   int tracked_frames_ = 0;     ///< valid frames in a row: the prediction is good from 2 on
   std::int64_t frame_index_ = 0;

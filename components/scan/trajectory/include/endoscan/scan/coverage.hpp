@@ -43,6 +43,20 @@ struct CoverageResult {
 core::Status compute_coverage(const std::vector<Eigen::Vector2d>& positions_m, RegionShape shape,
                               double width_mm, const CoverageOptions& options, CoverageResult* out);
 
+/// Where to look again so that the gaps close: greedily the gap cell farthest from everything
+/// covered (the middle of the widest gap), counted as covered within view_radius_um of it,
+/// then the next, until no gap is left or max_views are chosen; in the order chosen, widest
+/// gap first. A view radius under fov/2 leaves overlap for the error of the position the
+/// probe will really have. Empty when the region is covered. Errors: as compute_coverage,
+/// and a view radius outside (0, fov/2] or max_views < 1.
+core::Status plan_gap_views(const std::vector<Eigen::Vector2d>& positions_m, RegionShape shape, double width_mm,
+                            const CoverageOptions& options, double view_radius_um, int max_views,
+                            std::vector<Eigen::Vector2d>* views_m);
+
+/// `points` reordered into a path from `start` that always goes to the nearest point not yet
+/// visited (a short path through a few dozen gap views, not the shortest).
+std::vector<Eigen::Vector2d> nearest_first(const Eigen::Vector2d& start, std::vector<Eigen::Vector2d> points);
+
 /// Coverage of a local trajectory's own region: a disc for the spiral, a square for the raster.
 core::Status compute_coverage(const std::vector<Waypoint>& local,
                               const LocalTrajectoryOptions& plan, const CoverageOptions& options,

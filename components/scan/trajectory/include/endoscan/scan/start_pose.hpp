@@ -12,6 +12,8 @@
 
 #include <Eigen/Geometry>
 
+#include <optional>
+
 namespace endoscan::scan {
 
 /// Where and how strictly a target is placed on the surface.
@@ -32,6 +34,11 @@ struct StartPoseOptions {
   /// Projected on the tangent plane to give x_D (camera frame; default camera +x). When it
   /// is within 10 deg of the normal, camera +y is used instead.
   Eigen::Vector3d reference_x = Eigen::Vector3d::UnitX();
+  /// T_D^M, the tracked marker in the probe-tip frame (the probe-tip calibration's T_M^D
+  /// inverted). When set, the start pose's rotation about the normal is the whole degree
+  /// that turns the marker's face (+z_M) most directly toward the camera, so the tracker
+  /// sees it at the start and on the way there; reference_x is then unused.
+  std::optional<Eigen::Isometry3d> T_tip_marker;
 };
 
 core::Status validate(const StartPoseOptions& options);
@@ -42,6 +49,8 @@ struct StartPose {
   Eigen::Vector3d surface_point_m = Eigen::Vector3d::Zero();       ///< = the translation
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< outward, toward the camera (= -z_D)
   double view_angle_deg = 0.0;   ///< between the normal and the direction to the camera
+  /// Between the marker's face and the direction to the camera; -1 without T_tip_marker.
+  double marker_view_angle_deg = -1.0;
   int points_used = 0;           ///< inliers of the local fit
   double residual_mm_rms = 0.0;  ///< of the local fit
 };
@@ -57,6 +66,12 @@ core::Status plan_start_pose(const SurfaceCloud& surface, const Eigen::Vector3d&
 /// second fit centred on the first intersection). Errors as above, and a ray that misses.
 core::Status plan_start_pose(const SurfaceCloud& surface, const CameraRay& ray,
                              const StartPoseOptions& options, StartPose* out);
+
+/// `T_camera_tip` turned about its z_D by the whole degree that points the marker's face
+/// (+z_M of T_camera_tip * T_tip_marker) most directly at the camera's centre; that angle
+/// in `view_angle_deg` if given.
+Eigen::Isometry3d face_marker_to_camera(const Eigen::Isometry3d& T_camera_tip, const Eigen::Isometry3d& T_tip_marker,
+                                        double* view_angle_deg = nullptr);
 
 /// T_C^D with z_D = -normal and x_D from `reference_x` projected on the tangent plane.
 Eigen::Isometry3d surface_frame(const Eigen::Vector3d& point_m, const Eigen::Vector3d& normal,

@@ -1,0 +1,105 @@
+#include "launched_system.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+#include <thread>
+#include <vector>
+
+namespace endoscan::cli {
+namespace {
+
+int decode(int wait_status) {
+  if (WIFEXITED(wait_status)) return WEXITSTATUS(wait_status);
+  if (WIFSIGNALED(wait_status)) return 128 + WTERMSIG(wait_status);
+  return -1;
+}
+
+std::string self_executable() {
+  std::array<char, 4096> buffer{};
+  const ssize_t n = readlink("/proc/self/exe", buffer.data(), buffer.size() - 1);
+  return n > 0 ? std::string(buffer.data(), static_cast<std::size_t>(n)) : std::string("endoscan");
+}
+
+// Runs in the forked child only: output to the log, the domain in the environment, exec.
+[[noreturn]] void exec_launch(const std::string& exe, const std::string& launch_file, const std::string& work_dir,
+                              const std::string& log_path) {
+  const int fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd >= 0) {
+    dup2(fd, STDOUT_FILENO);
+    dup2(fd, STDERR_FILENO);
+  }
+  if (chdir(work_dir.c_str()) != 0) _exit(126);
+  setpgid(0, 0);  // its own group, so that a hung launch's processes can be killed with it
+  sigset_t none;
+  sigemptyset(&none);
+  sigprocmask(SIG_SETMASK, &none, nullptr);
+  std::vector<std::string> argv = {exe, "launch", launch_file};
+  std::vector<char*> args;
+  args.reserve(argv.size() + 1);
+  for (std::string& arg : argv) args.push_back(arg.data());
+  args.push_back(nullptr);
+  execv(args[0], args.data());
+  std::perror("execv");
+  _exit(127);
+}
+
+}  // namespace
+
+LaunchedSystem::~LaunchedSystem() { stop(5.0); }
+
+core::Status LaunchedSystem::start(const std::string& launch_file, const std::string& work_dir) {
+  if (pid_ > 0) return core::Status::error("the launch is already running");
+  std::error_code ec;
+  std::filesystem::create_directories(work_dir, ec);
+  if (ec) return core::Status::error("cannot create " + work_dir + ": " + ec.message());
+  std::random_device device;
+  // Above the range the tests draw from (1-232), so a running test suite is not joined.
+  domain_id_ = std::uniform_int_distribution<int>(150, 230)(device);
+  setenv("ROS_DOMAIN_ID", std::to_string(domain_id_).c_str(), 1);
+  setenv("ROS_LOCALHOST_ONLY", "1", 1);
+  log_path_ = (std::filesystem::path(work_dir) / "launch.log").string();
+  const std::string exe = self_executable();
+  pid_ = fork();
+  if (pid_ == 0) exec_launch(exe, launch_file, work_dir, log_path_);
+  if (pid_ < 0) return core::Status::error("fork failed");
+  return core::Status::ok();
+}
+
+bool LaunchedSystem::running() {
+  if (pid_ <= 0) return false;
+  int wait_status = 0;
+  if (waitpid(pid_, &wait_status, WNOHANG) != pid_) return true;
+  exit_code_ = decode(wait_status);
+  pid_ = -1;
+  return false;
+}
+
+bool LaunchedSystem::wait_exit(double timeout_s) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (running()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return true;
+}
+
+int LaunchedSystem::stop(double grace_s) {
+  if (!running()) return exit_code_;
+  kill(pid_, SIGINT);
+  if (wait_exit(grace_s)) return exit_code_;
+  std::fprintf(stderr, "warning: the launch (pid %d) did not stop in %.0f s; killing it\n", static_cast<int>(pid_), grace_s);
+  kill(-pid_, SIGKILL);  // the group this launch leads (see exec_launch), its processes with it
+  wait_exit(grace_s);
+  return exit_code_;
+}
+
+}  // namespace endoscan::cli
