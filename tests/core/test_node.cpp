@@ -470,6 +470,31 @@ TEST_F(NodeTest, LatchedPublisherDeliversTheLastSampleToALateSubscription) {
   EXPECT_EQ(volatile_inbox.size(), 0U) << "a volatile subscription got history";
 }
 
+// Fast DDS can deliver a latched sample from inside create_datareader; on a node whose
+// executor already runs, the take job must not race the reader's construction (it did:
+// a null DataReader under ASan in CI). Many subscriptions make the window likely to be hit.
+TEST_F(NodeTest, LatchedSubscriptionsCreatedOnARunningNodeEachGetTheSample) {
+  Node talker(*context_, "talker", params_for("talker"));
+  auto pub = talker.create_publisher<PoseStamped>("/surface/pose", QosProfile::latched());
+  talker.start();
+  ASSERT_TRUE(pub->publish(sample_pose(3)));
+
+  Node listener(*context_, "listener", params_for("listener"));
+  listener.start();
+  constexpr int kSubscriptions = 40;
+  std::vector<Inbox<PoseStamped>> inboxes(kSubscriptions);
+  std::vector<std::shared_ptr<Subscription<PoseStamped>>> subs;
+  for (auto& inbox : inboxes) {
+    subs.push_back(listener.create_subscription<PoseStamped>(
+        "/surface/pose", QosProfile::latched(),
+        [&inbox](const PoseStamped& msg, const MessageInfo& info) { inbox.add(msg, info, true); }));
+  }
+  for (int i = 0; i < kSubscriptions; ++i) {
+    ASSERT_TRUE(wait_until([&] { return inboxes[i].size() >= 1; }))
+        << "latched subscription " << i << " got no sample";
+  }
+}
+
 // ---------------------------------------------------------------- clock
 
 TEST_F(NodeTest, UseSimTimeFollowsClockTopic) {

@@ -35,9 +35,18 @@ Status SubscriptionBase::init() {
   if (Status status = context_.acquire_topic(dds_topic, dds_type_, &topic_); !status) {
     return status;
   }
-  reader_ = context_.subscriber()->create_datareader(topic_, to_reader_qos(qos_), this,
-                                                     dds::StatusMask::data_available());
+  // The listener is attached only once reader_ is set: with a latched (transient-local)
+  // writer already matched, Fast DDS can report data from inside create_datareader, and
+  // the take job would then run on the executor before reader_ was assigned.
+  reader_ = context_.subscriber()->create_datareader(topic_, to_reader_qos(qos_), nullptr,
+                                                     dds::StatusMask::none());
   if (reader_ == nullptr) return Status::error("could not create a reader on " + ros_topic_);
+  if (reader_->set_listener(this, dds::StatusMask::data_available()) !=
+      ReturnCode_t::RETCODE_OK) {
+    return Status::error("could not attach the listener to the reader on " + ros_topic_);
+  }
+  // Samples that arrived before the listener was attached raised no callback.
+  on_data_available(reader_);
   return Status::ok();
 }
 
