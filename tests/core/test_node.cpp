@@ -484,6 +484,7 @@ TEST_F(NodeTest, LatchedSubscriptionsCreatedOnARunningNodeEachGetTheSample) {
   constexpr int kSubscriptions = 40;
   std::vector<Inbox<PoseStamped>> inboxes(kSubscriptions);
   std::vector<std::shared_ptr<Subscription<PoseStamped>>> subs;
+  subs.reserve(kSubscriptions);
   for (auto& inbox : inboxes) {
     subs.push_back(listener.create_subscription<PoseStamped>(
         "/surface/pose", QosProfile::latched(),
