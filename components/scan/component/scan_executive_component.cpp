@@ -121,9 +121,19 @@ void ScanExecutiveComponent::declare(const core::Params& params) {
                                         "A revisit counts this much of each view as covered, leaving the rest of "
                                         "fov_um / 2 for the error of the tip's position, um",
                                         core::Range{5.0, 2500.0});
-  if (o.gap_view_radius_um > o.fov_um / 2.0) {
+  o.gap_view_dwell_s = params.declare("gap_view_dwell_s", o.gap_view_dwell_s,
+                                      "The probe stays this long at each revisit view, so that the depth servo "
+                                      "can find the contact it lost there, s",
+                                      core::Range{0.0, 5.0});
+  o.gap_margin_um = params.declare("gap_margin_um", o.gap_margin_um,
+                                   "The gaps are planned as if each frame covered this much less on every side, "
+                                   "for the error of the tip position it is placed at, um",
+                                   core::Range{0.0, 1000.0});
+  const double planned_radius_um = o.fov_um / 2.0 - o.gap_margin_um;
+  if (o.gap_view_radius_um > planned_radius_um) {
     throw core::ParameterError(params.node_name() + ": gap_view_radius_um: " + detail::fixed(o.gap_view_radius_um, 1) +
-                               " um is more than fov_um / 2 = " + detail::fixed(o.fov_um / 2.0, 1) + " um");
+                               " um is more than fov_um / 2 - gap_margin_um = " + detail::fixed(planned_radius_um, 1) +
+                               " um");
   }
 }
 
@@ -389,7 +399,7 @@ bool ScanExecutiveComponent::start_gap_fill() {
   for (const Eigen::Vector2d& v : nearest_first(here_xy, views)) {
     poses.push_back(scan_.T_camera_start * Eigen::Translation3d(v.x(), v.y(), 0.0));
   }
-  if (!follow(poses, scan_.speed_mm_s)) return true;  // follow() has stopped the scan (FAULT)
+  if (!follow(poses, scan_.speed_mm_s, options_.gap_view_dwell_s)) return true;  // follow() stopped the scan (FAULT)
   enter("LOCAL", "region " + scan_.region_id + ": coverage " + detail::fixed(100.0 * scan_.coverage, 1) +
                      " %, back to " + std::to_string(views.size()) + " gap views (revisit " +
                      std::to_string(scan_.gap_fill_passes) + " of " + std::to_string(options_.gap_fill_passes) + ")");
@@ -399,7 +409,9 @@ bool ScanExecutiveComponent::start_gap_fill() {
 // The gaps' views on the start plane (m), none when covered or when they cannot be planned.
 std::vector<Eigen::Vector2d> ScanExecutiveComponent::gap_views() const {
   std::vector<Eigen::Vector2d> views;
-  if (core::Status s = plan_gap_views(scan_.contact_xy_m, region_shape(), scan_.width_mm, coverage_options(),
+  CoverageOptions shrunk = coverage_options();
+  shrunk.fov_um -= 2.0 * options_.gap_margin_um;
+  if (core::Status s = plan_gap_views(scan_.contact_xy_m, region_shape(), scan_.width_mm, shrunk,
                                       options_.gap_view_radius_um, options_.gap_fill_max_views, &views);
       !s) {
     node_.log().warn("region {}: no revisit of the gaps: {}", scan_.region_id, s.message());
@@ -479,27 +491,42 @@ void ScanExecutiveComponent::finish_region() {
                     " %; back at standby, ready for the next region");
 }
 
-bool ScanExecutiveComponent::follow(const std::vector<Eigen::Isometry3d>& poses, double speed_mm_s) {
+bool ScanExecutiveComponent::follow(const std::vector<Eigen::Isometry3d>& poses, double speed_mm_s,
+                                    double dwell_s) {
   WaypointFollower follower;
   WaypointFollowerOptions options;
   options.speed_mm_s = speed_mm_s;
   options.angular_speed_deg_s = options_.angular_speed_deg_s;
   std::vector<double> arrivals;
+  std::vector<Eigen::Isometry3d> timed;
   core::Status s = follower.set_path(poses, options);
-  for (int i = 0; s && i < follower.waypoint_count(); ++i) arrivals.push_back(follower.arrival_s(i));
-  if (s) s = path_.set(TimedPath::stamps_from_arrivals(node_.now_ns() + kPathLeadNs, arrivals), poses);
+  for (int i = 0; s && i < follower.waypoint_count(); ++i) {
+    // A dwell is the same pose twice, dwell_s apart; the dwells before it delay each arrival.
+    const double arrival_s = follower.arrival_s(i) + dwell_s * std::max(0, i - 1);
+    const int copies = (i > 0 && dwell_s > 0.0) ? 2 : 1;
+    for (int c = 0; c < copies; ++c) {
+      arrivals.push_back(arrival_s + c * dwell_s);
+      timed.push_back(poses[static_cast<std::size_t>(i)]);
+    }
+  }
+  if (s) s = path_.set(TimedPath::stamps_from_arrivals(node_.now_ns() + kPathLeadNs, arrivals), timed);
   if (!s) {
     stop("FAULT", "could not time the trajectory: " + s.message());
     return false;
   }
+  publish_path();
+  return true;
+}
+
+void ScanExecutiveComponent::publish_path() {
   nav_msgs::msg::Path msg;
   msg.header().frame_id("camera");
   msg.header().stamp(core::to_time_msg(node_.now_ns()));
-  for (std::size_t i = 0; i < poses.size(); ++i) {
-    msg.poses().push_back(geometry::to_pose_stamped(poses[i], path_.stamps_ns()[i], "camera"));
+  for (int i = 0; i < path_.size(); ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    msg.poses().push_back(geometry::to_pose_stamped(path_.poses()[k], path_.stamps_ns()[k], "camera"));
   }
   path_pub_->publish(msg);
-  return true;
 }
 
 void ScanExecutiveComponent::hold(const Eigen::Isometry3d& pose) { follow({pose}, options_.global_speed_mm_s); }

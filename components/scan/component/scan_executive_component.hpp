@@ -42,6 +42,8 @@ struct ScanExecutiveOptions {
   int gap_fill_passes = 2;             ///< after the pattern, revisit its gaps this many times at most
   int gap_fill_max_views = 40;         ///< views per revisit
   double gap_view_radius_um = 90.0;    ///< a revisit counts this much of the view as covered (<= fov/2)
+  double gap_view_dwell_s = 0.3;       ///< the probe stays this long at each revisit view
+  double gap_margin_um = 30.0;         ///< gaps planned with each frame this much smaller on every side
 };
 
 /// A thin DDS shell sequencing the scan (ARCHITECTURE §3): IDLE (enabling and homing the
@@ -123,7 +125,10 @@ class ScanExecutiveComponent : public core::Component {
   void start_return(bool aborting);
   std::vector<Eigen::Isometry3d> way_back(const Eigen::Isometry3d& here) const;
   void finish_region();
-  bool follow(const std::vector<Eigen::Isometry3d>& poses, double speed_mm_s);
+  /// Times `poses` at `speed_mm_s`, staying `dwell_s` at each after the first, and sends them.
+  bool follow(const std::vector<Eigen::Isometry3d>& poses, double speed_mm_s, double dwell_s = 0.0);
+  /// Sends path_ on /servo/path.
+  void publish_path();
   void hold(const Eigen::Isometry3d& pose);
   void hold_here();
   bool arrived(std::int64_t now_ns, double* error_mm) const;

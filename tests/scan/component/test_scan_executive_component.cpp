@@ -124,6 +124,7 @@ class ScanExecutiveComponent : public ::testing::Test {
       }
       std::lock_guard<std::mutex> lock(mutex_);
       paths_.emplace_back(status_.state(), poses);
+      path_stamps_.push_back(stamps);
       if (status_.state() == "LOCAL" && poses.size() > 1) ++local_paths_;
       if (poses.empty()) {
         path_.clear();
@@ -279,6 +280,7 @@ class ScanExecutiveComponent : public ::testing::Test {
   std::mutex mutex_;
   scan::TimedPath path_;
   std::vector<std::pair<std::string, std::vector<Eigen::Isometry3d>>> paths_;  ///< state when received, poses
+  std::vector<std::vector<std::int64_t>> path_stamps_;  ///< the stamps of each of paths_ (ns)
   int local_paths_ = 0;  ///< paths of more than one pose received in LOCAL: the pattern, then revisits
   ScanStatus status_;
   std::vector<std::string> states_;
@@ -326,10 +328,13 @@ TEST_F(ScanExecutiveComponent, GoesBackToWhereContactWasLost) {
   ASSERT_TRUE(wait_for_state("DONE", 30.0)) << status().state() << ": " << status().message();
   EXPECT_GE(status().coverage_fraction(), 0.99) << status().message();
   std::vector<std::vector<Eigen::Isometry3d>> local_paths;
+  std::vector<std::vector<std::int64_t>> local_stamps;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    for (const auto& [state, poses] : paths_) {
-      if (state == "LOCAL" && poses.size() > 1) local_paths.push_back(poses);
+    for (std::size_t i = 0; i < paths_.size(); ++i) {
+      if (paths_[i].first != "LOCAL" || paths_[i].second.size() <= 1) continue;
+      local_paths.push_back(paths_[i].second);
+      local_stamps.push_back(path_stamps_[i]);
     }
   }
   ASSERT_GE(local_paths.size(), 2U) << "no revisit after the spiral";
@@ -339,6 +344,13 @@ TEST_F(ScanExecutiveComponent, GoesBackToWhereContactWasLost) {
     EXPECT_NEAR((start_pose().inverse() * pose.translation()).z(), 0.0, 1e-9);  // on the tangent plane, as the pattern
   }
   EXPECT_TRUE(near_patch);
+  // Each view after the start is held gap_view_dwell_s (0.3 s): the same pose twice.
+  const std::vector<Eigen::Isometry3d>& revisit = local_paths[1];
+  ASSERT_EQ(revisit.size() % 2, 1U) << "the start, then each view twice";
+  for (std::size_t i = 1; i + 1 < revisit.size(); i += 2) {
+    EXPECT_TRUE(revisit[i].isApprox(revisit[i + 1])) << "view " << i / 2 << " is not held";
+    EXPECT_NEAR(1e-9 * static_cast<double>(local_stamps[1][i + 1] - local_stamps[1][i]), 0.3, 1e-6);
+  }
 }
 
 TEST_F(ScanExecutiveComponent, WithoutTheRevisitTheLostPatchStaysAGap) {
@@ -456,6 +468,7 @@ TEST_F(ScanExecutiveComponent, BadParametersAreRejectedNamingTheKey) {
   EXPECT_NE(build("standby_pose", "[1, 2]").find("standby_pose"), std::string::npos);
   EXPECT_NE(build("standby_pose", "[0, 0, 0.05, 0, 0, 0.5, 0.5]").find("standby_pose"), std::string::npos);
   EXPECT_NE(build("gap_view_radius_um", "121").find("gap_view_radius_um"), std::string::npos);
+  EXPECT_NE(build("gap_view_dwell_s", "-0.1").find("gap_view_dwell_s"), std::string::npos);
 }
 
 }  // namespace
