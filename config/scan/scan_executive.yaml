@@ -22,6 +22,6 @@ scan_executive:
     coverage_period_s: 1.0
     gap_fill_passes: 2          # after the pattern, back to the gaps where contact was lost (0: never)
     gap_fill_max_views: 40      # most views of one revisit
-    gap_view_radius_um: 90.0    # of each revisit view's 120 um radius, this much counts as covered
+    gap_view_radius_um: 80.0    # of each revisit view's 120 um radius, this much counts as covered
     gap_view_dwell_s: 0.3       # the probe stays this long at each revisit view
-    gap_margin_um: 30.0         # gaps planned as if each frame covered this much less on every side (placement error)
+    gap_margin_um: 40.0         # gaps planned as if each frame covered this much less on every side (placement error)

@@ -41,9 +41,9 @@ struct ScanExecutiveOptions {
   double coverage_period_s = 1.0;
   int gap_fill_passes = 2;             ///< after the pattern, revisit its gaps this many times at most
   int gap_fill_max_views = 40;         ///< views per revisit
-  double gap_view_radius_um = 90.0;    ///< a revisit counts this much of the view as covered (<= fov/2)
+  double gap_view_radius_um = 80.0;    ///< a revisit counts this much of the view as covered (<= fov/2 - gap_margin_um)
   double gap_view_dwell_s = 0.3;       ///< the probe stays this long at each revisit view
-  double gap_margin_um = 30.0;         ///< gaps planned with each frame this much smaller on every side
+  double gap_margin_um = 40.0;         ///< gaps planned with each frame this much smaller on every side
 };
 
 /// A thin DDS shell sequencing the scan (ARCHITECTURE §3): IDLE (enabling and homing the

@@ -469,6 +469,10 @@ TEST_F(ScanExecutiveComponent, BadParametersAreRejectedNamingTheKey) {
   EXPECT_NE(build("standby_pose", "[0, 0, 0.05, 0, 0, 0.5, 0.5]").find("standby_pose"), std::string::npos);
   EXPECT_NE(build("gap_view_radius_um", "121").find("gap_view_radius_um"), std::string::npos);
   EXPECT_NE(build("gap_view_dwell_s", "-0.1").find("gap_view_dwell_s"), std::string::npos);
+  // 80 um of view radius leaves room for 40 um of margin in a 120 um view, not for 50.
+  const std::string margin = build("gap_margin_um", "50");
+  EXPECT_NE(margin.find("gap_view_radius_um"), std::string::npos) << margin;
+  EXPECT_NE(margin.find("gap_margin_um"), std::string::npos) << margin;
 }
 
 }  // namespace
