@@ -2,6 +2,7 @@
 // and the mosaic's, with a mirror check, and the mosaicker parameter file it goes into.
 #include "probe_rotation.hpp"
 
+#include "endoscan/core/text_file.hpp"
 #include "endoscan/marker/calibration_yaml.hpp"
 #include "endoscan/scan/checks.hpp"
 
@@ -181,7 +182,7 @@ Status write_probe_rotation_yaml(const std::string& path, const RotationFit& fit
   if (!std::isfinite(fit.image_rotation_deg) || std::abs(fit.image_rotation_deg) > 180.0) {
     return Status::error(path + ": image_rotation_deg must be finite and in [-180, 180]; not written");
   }
-  return marker::write_calibration_file(path, probe_rotation_text(fit, created.empty() ? marker::utc_timestamp() : created));
+  return core::write_text_file(path, probe_rotation_text(fit, created.empty() ? marker::utc_timestamp() : created));
 }
 
 Status read_probe_rotation_yaml(const std::string& path, double* image_rotation_deg) {

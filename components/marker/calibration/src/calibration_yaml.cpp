@@ -2,6 +2,8 @@
 
 #include "rotation_checks.hpp"
 
+#include <endoscan/core/text_file.hpp>
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -10,7 +12,6 @@
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <sstream>
 #include <vector>
@@ -262,7 +263,7 @@ Status write_hand_eye_calibration(const std::string& path, const HandEyeCalibrat
       << "residual_rot_deg_rms: " << r.residual_rot_deg_rms << "\n"
       << "method: " << quoted(calibration.method) << "\n"
       << "created: " << quoted(calibration.created) << "\n";
-  return write_calibration_file(path, out.str());
+  return core::write_text_file(path, out.str());
 }
 
 Status read_hand_eye_calibration(const std::string& path, HandEyeCalibration* out) {
@@ -291,7 +292,7 @@ Status write_probe_tip_calibration(const std::string& path,
       << "residual_mm_rms: " << calibration.residual_mm_rms << "\n"
       << "method: " << quoted(calibration.method) << "\n"
       << "created: " << quoted(calibration.created) << "\n";
-  return write_calibration_file(path, out.str());
+  return core::write_text_file(path, out.str());
 }
 
 Status read_probe_tip_calibration(const std::string& path, ProbeTipCalibration* out) {
@@ -311,19 +312,6 @@ std::string utc_timestamp() {
   char text[32];
   std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &utc);
   return text;
-}
-
-Status write_calibration_file(const std::string& path, const std::string& text) {
-  std::error_code error;
-  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
-  if (!parent.empty()) std::filesystem::create_directories(parent, error);
-  if (error) return Status::error(path + ": cannot create folder: " + error.message());
-  std::ofstream file(path);
-  if (!file) return Status::error(path + ": cannot open for writing");
-  file << text;
-  file.close();
-  if (!file) return Status::error(path + ": write failed");
-  return Status::ok();
 }
 
 }  // namespace endoscan::marker

@@ -1,12 +1,13 @@
 #include "endoscan/stereo/camera_calibration_yaml.hpp"
 
+#include <endoscan/core/text_file.hpp>
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <sstream>
 
@@ -180,18 +181,6 @@ std::ostringstream precise_stream() {
   return out;
 }
 
-Status write_text(const std::string& path, const std::string& text) {
-  std::error_code error;
-  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
-  if (!parent.empty()) std::filesystem::create_directories(parent, error);
-  std::ofstream file(path);
-  if (!file) return Status::error(path + ": cannot open for writing");
-  file << text;
-  file.close();
-  if (!file) return Status::error(path + ": write failed");
-  return Status::ok();
-}
-
 Status parse_stereo_section(const YAML::Node& root, const Where& where, StereoCalibration* out) {
   const YAML::Node stereo = root["stereo"];
   if (!stereo || !stereo.IsMap()) return Status::error(where.at("stereo") + ": missing or not a map");
@@ -255,7 +244,7 @@ Status read_camera_calibration(const std::string& path, CameraCalibration* out) 
 Status write_camera_calibration(const std::string& path, const CameraCalibration& calibration) {
   std::ostringstream out = precise_stream();
   write_camera(out, "", calibration);
-  return write_text(path, out.str());
+  return core::write_text_file(path, out.str());
 }
 
 Status read_stereo_calibration(const std::string& path, StereoCalibration* out) {
@@ -283,7 +272,7 @@ Status write_stereo_calibration(const std::string& path, const StereoCalibration
   const cv::Vec3d& t = calibration.T_right_left_m;
   out << "  translation_m: [" << t[0] << ", " << t[1] << ", " << t[2] << "]\n"
       << "  rms_px: " << calibration.rms_px << "\n";
-  if (Status s = write_text(path, out.str()); !s) return s;
+  if (Status s = core::write_text_file(path, out.str()); !s) return s;
   if (Status s = write_camera_calibration(left_camera_file(path), calibration.left); !s) return s;
   return write_camera_calibration(right_camera_file(path), calibration.right);
 }

@@ -58,9 +58,6 @@ core::Status write_hand_eye_calibration(const std::string& path,
 /// Reads and checks the file; `out` is written only on success.
 core::Status read_hand_eye_calibration(const std::string& path, HandEyeCalibration* out);
 
-/// Writes `text` to a calibration file, creating its folder; errors name the path. Every
-/// calibration writer uses it (also `endoscan calibrate probe-rotation`'s).
-core::Status write_calibration_file(const std::string& path, const std::string& text);
 /// Now as ISO 8601 UTC ("2026-01-31T12:00:00Z"), the calibration files' `created` stamp.
 std::string utc_timestamp();
 
