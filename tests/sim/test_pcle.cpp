@@ -330,6 +330,19 @@ TEST(FibreBundle, BadConfigurationNamesTheField) {
 
 class PcleRendering : public ::testing::Test {
  protected:
+  /// The tissue's shift in the flat-fielded image centre (phase correlation, px) from the tip
+  /// in contact at (500, 500) um (frame 1) to the tip at `to_um` (frame `to_index`).
+  static cv::Point2d image_shift(PcleRenderer& renderer, cv::Point2d to_um, std::uint64_t to_index) {
+    const cv::Rect centre(60, 60, 180, 180);
+    auto content = [&](cv::Point2d at_um, std::uint64_t index) {
+      return flat_field(renderer.render(tip_over(at_um.x, at_um.y, 0), Vec3::Zero(), index), renderer.bundle(), 6.0,
+                        1.0)(centre).clone();
+    };
+    cv::Mat window;
+    cv::createHanningWindow(window, centre.size(), CV_32F);
+    return cv::phaseCorrelate(content({500, 500}, 1), content(to_um, to_index), window);
+  }
+
   Surface surface_ = flat_surface();
 };
 
@@ -383,20 +396,12 @@ TEST_F(PcleRendering, FrameMatchesTheTextureUnderTheTip) {
 
 TEST_F(PcleRendering, MovingTheTipShiftsTheImageByTheRightNumberOfPixels) {
   PcleRenderer renderer({}, surface_, texture_of(TextureKind::cellular));
-  const cv::Rect centre(60, 60, 180, 180);
-  auto content = [&](double x_um, double y_um, std::uint64_t index) {
-    return flat_field(renderer.render(tip_over(x_um, y_um, 0), Vec3::Zero(), index), renderer.bundle(), 6.0,
-                      1.0)(centre).clone();
-  };
-  cv::Mat window;
-  cv::createHanningWindow(window, centre.size(), CV_32F);
-  const cv::Mat a = content(500, 500, 1);
   // +24 um along x_D = 30 px: tissue features move 30 px toward lower columns.
-  const cv::Point2d along_x = cv::phaseCorrelate(a, content(524, 500, 2), window);
+  const cv::Point2d along_x = image_shift(renderer, {524, 500}, 2);
   EXPECT_NEAR(along_x.x, -30.0, 0.5);
   EXPECT_NEAR(along_x.y, 0.0, 0.5);
   // +12 um along y_D (= -y_T here) = 15 px: features move toward lower rows.
-  const cv::Point2d along_y = cv::phaseCorrelate(a, content(500, 488, 3), window);
+  const cv::Point2d along_y = image_shift(renderer, {500, 488}, 3);
   EXPECT_NEAR(along_y.x, 0.0, 0.5);
   EXPECT_NEAR(along_y.y, -15.0, 0.5);
 }
@@ -405,22 +410,14 @@ TEST_F(PcleRendering, ImageRotationTurnsTheMotionInTheImage) {
   PcleRendererConfig config;
   config.image_rotation_deg = 30.0;
   PcleRenderer renderer(config, surface_, texture_of(TextureKind::cellular));
-  const cv::Rect centre(60, 60, 180, 180);
-  auto content = [&](double x_um, double y_um, std::uint64_t index) {
-    return flat_field(renderer.render(tip_over(x_um, y_um, 0), Vec3::Zero(), index), renderer.bundle(), 6.0,
-                      1.0)(centre).clone();
-  };
-  cv::Mat window;
-  cv::createHanningWindow(window, centre.size(), CV_32F);
-  const cv::Mat a = content(500, 500, 1);
   // +24 um along x_D = 30 px. The frame centre moves by Rz(-30 deg) (30, 0) = (26.0, -15.0) px
   // in the image (the mosaicker's T_D^I = Rz(30 deg) maps that back onto x_D); the tissue
   // features move the opposite way.
-  const cv::Point2d along_x = cv::phaseCorrelate(a, content(524, 500, 2), window);
+  const cv::Point2d along_x = image_shift(renderer, {524, 500}, 2);
   EXPECT_NEAR(along_x.x, -30.0 * std::cos(kPi / 6), 0.5);
   EXPECT_NEAR(along_x.y, 30.0 * std::sin(kPi / 6), 0.5);
   // +12 um along y_D (= -y_T here) = 15 px: the centre moves by Rz(-30 deg) (0, 15) = (7.5, 13.0).
-  const cv::Point2d along_y = cv::phaseCorrelate(a, content(500, 488, 3), window);
+  const cv::Point2d along_y = image_shift(renderer, {500, 488}, 3);
   EXPECT_NEAR(along_y.x, -15.0 * std::sin(kPi / 6), 0.5);
   EXPECT_NEAR(along_y.y, -15.0 * std::cos(kPi / 6), 0.5);
   // The honeycomb is the bundle's, not the tissue's: it does not turn with the knob.
