@@ -203,11 +203,15 @@ void VisualServoComponent::on_measured_cp(const geometry_msgs::msg::PoseStamped&
   if (local_phase_ && depth_->enabled()) feed_depth_measurement(pose, stamp_ns);
 }
 
-// The tip's kinematic insertion along the probe axis since the local scan began: the depth
-// servo corrects its prediction of each frame's depth with it. Any constant error of this
-// reference (the arm's own, the camera correction's) the servo takes up within a few frames.
+// The tip's insertion along the probe axis since the local scan began, from the kinematics
+// through the camera correction: the depth servo corrects its prediction of each frame's depth
+// with it. Through the correction, because the correction moves the kinematic target as it
+// adapts (by 0.2 mm over a scan on the simulated arm) while the tip it aims stays put: the raw
+// kinematic insertion would tell the servo of depth changes that never happened, and its
+// surface estimate, held in the commanded depth, would drift apart from the frames' depths.
 void VisualServoComponent::feed_depth_measurement(const Eigen::Isometry3d& T_base_ee, std::int64_t stamp_ns) {
-  const Eigen::Isometry3d tip = T_base_camera_.inverse() * T_base_ee * law_.T_effector_tip();
+  const Eigen::Isometry3d tip =
+      correction_.correction() * T_base_camera_.inverse() * T_base_ee * law_.T_effector_tip();
   if (!depth_reference_) depth_reference_ = tip;
   depth_->add_measured_offset(stamp_ns, (depth_reference_->inverse() * tip).translation().z() * 1e3);
 }

@@ -43,6 +43,11 @@ struct LoopSetup {
   /// unseen jitter) given to the servo, with this noise (um); negative: not given, the servo
   /// predicts it from its commands.
   double measured_noise_um = 2.0;
+  /// The arm still finishing its approach when the servo starts (as the simulated system's arm
+  /// does when the local scan begins): its setpoint moves this much deeper, at an even speed
+  /// over approach_s, by no command of the servo's. The tip and its measured depth both move.
+  double approach_m = 0.0;
+  double approach_s = 0.1;
 };
 
 /// The plant of the previous tests: the tip where the servo says, each frame.
@@ -81,7 +86,8 @@ class LaggedArm {
   void follow(double t_s) {
     const double dt = t_s - t_s_;
     const double tau = setup_.arm_time_constant_s;
-    const double target = tau > 0.0 ? setpoint_m_ + (depth_m_ - setpoint_m_) * std::exp(-dt / tau) : setpoint_m_;
+    const double setpoint_m = setpoint_m_ + setup_.approach_m * std::min(1.0, t_s / setup_.approach_s);
+    const double target = tau > 0.0 ? setpoint_m + (depth_m_ - setpoint_m) * std::exp(-dt / tau) : setpoint_m;
     const double bound = tau > 0.0 ? setup_.arm_rate_limit_mps * dt : 1e9;
     depth_m_ += std::clamp(target - depth_m_, -bound, bound);
     t_s_ = t_s;

@@ -238,7 +238,7 @@ void DepthServo::pressure_step(double dt_s) {
   base_um_ -= step_um;
   if (backoff_left_um_ <= 0.0) {
     state_ = DepthState::kInContact;
-    surface_um_ = base_um_ - dither_um() + options_.edge_gap_um;
+    surface_um_ = base_um_ + model_bias_um_ - dither_um() + options_.edge_gap_um;
     surface_rate_um_s_ = 0.0;
     pressure_count_ = dark_count_ = 0;
     start_dither();
@@ -438,11 +438,14 @@ bool DepthServo::reference_fresh() const {
 
 // The dither's centre puts the shallow phase edge_gap_um short of the surface estimate, where
 // the surface will be when the command has reached the arm through its delay and lag (the
-// rate is that of the triple's middle sample, a phase older).
+// rate is that of the triple's middle sample, a phase older). The estimate is a depth the
+// frames were taken at (the arm's measured depth); the command is an offset the arm is told,
+// which lies the model's bias short of it (on the simulated system the tip arrives at the
+// start ~0.3 mm deeper than the servo's commands alone would put it).
 void DepthServo::hold_base() {
   const double sample_age_s = options_.dither_hold_frames * period_s_;
   const double lead_s = sample_age_s + command_delay_s() + options_.arm_time_constant_s;
-  base_um_ = surface_um_ + surface_rate_um_s_ * lead_s - options_.edge_gap_um + dither_um();
+  base_um_ = surface_um_ - model_bias_um_ + surface_rate_um_s_ * lead_s - options_.edge_gap_um + dither_um();
 }
 
 // Squeezed tissue loses contrast as exp(-excess / 100 um): past the pressure threshold the
