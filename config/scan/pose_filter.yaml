@@ -12,6 +12,7 @@ pose_filter:
     estimate_pcle_offset: true         # two extra states for the mosaic's drift and T_C^I origin error; false: the paper's 12
     pcle_offset_initial_sd_m: 5.0e-5   # that offset's sd when a region starts, m
     pcle_offset_psd: 1.0e-11           # its random walk, m^2/s (about 3 um of drift per s^0.5)
+    pcle_gate_sigma: 8.0               # a pCLE innovation beyond this many sd is a mosaic jump: the offset takes it up, the position stays (0: off)
     initial_velocity_sd_mps: 0.002     # velocity sd at the first camera pose, m/s
     initial_rate_sd_radps: 0.05        # Euler rate sd at the first camera pose, rad/s
     window_s: 0.5                      # late measurements up to this old are replayed in stamp order; older: rejected, counted

@@ -5,7 +5,7 @@ visual_servo:
   ros__parameters:
     mode: vs                    # vs: the paper's visual servoing on /probe/pose; km: kinematics only
     correction_time_constant_s: 0.2  # low-pass of the camera's correction of the kinematics (VS)
-    contact_time_constant_s: 2.0     # the same during the local scan (keeps camera depth noise out)
+    contact_time_constant_s: 0.3     # the same during the local scan (the depth servo takes up what it moves along the axis)
     rate_hz: 100.0              # servo_cp commands per second
     # hand_eye_file, probe_tip_file: default config/calib/hand_eye.yaml, probe_tip.yaml of the source tree
     max_step_mm: 1.0            # largest end-effector translation per command

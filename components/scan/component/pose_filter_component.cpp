@@ -119,6 +119,10 @@ void PoseFilterComponent::declare_offset_and_timing(const core::Params& params, 
                                                "Mosaic offset sd when a region starts, m", core::Range{0.0, 0.01});
   o->pcle_offset_psd = params.declare("pcle_offset_psd", o->pcle_offset_psd,
                                       "Mosaic offset random-walk spectral density, m^2/s", core::Range{0.0, 1e-6});
+  o->pcle_gate_sigma = params.declare("pcle_gate_sigma", o->pcle_gate_sigma,
+                                      "A pCLE innovation beyond this many sd is a mosaic jump: the offset takes it "
+                                      "up, the position stays (0: no gate)",
+                                      core::Range{0.0, 1000.0});
   o->initial_velocity_sd_mps = params.declare("initial_velocity_sd_mps", o->initial_velocity_sd_mps,
                                               "Velocity sd at initialisation, m/s", core::Range{0.0, 1.0});
   o->initial_rate_sd_radps = params.declare("initial_rate_sd_radps", o->initial_rate_sd_radps,
@@ -266,11 +270,12 @@ void PoseFilterComponent::log_summary() {
     return;
   }
   node_.log().info("{} /probe/pose in {:.1f} s ({:.1f} Hz){}; accepted {} camera + {} pCLE, {} late replayed; "
-                   "rejected {} too old, {} invalid, {} unknown region; pCLE {} flagged invalid, {} before T_C^I",
+                   "rejected {} too old, {} invalid, {} unknown region; pCLE {} flagged invalid, {} before T_C^I; "
+                   "{} mosaic jumps taken up by the offset since the filter started",
                    p.published, elapsed_s, elapsed_s > 0.0 ? static_cast<double>(p.published) / elapsed_s : 0.0,
                    publishing_ ? "" : " (stale)", d.camera_accepted, d.pcle_accepted, d.late_replayed,
                    d.rejected_too_old, d.rejected_invalid, d.rejected_unknown_region, d.pcle_flagged_invalid,
-                   p.no_origin);
+                   p.no_origin, filter_.pcle_jumps());
   const std::uint64_t problems = d.rejected_too_old + d.rejected_invalid + d.rejected_unknown_region + p.estimate_failed;
   if (problems > 0) {
     node_.log().warn("{} rejected measurements or failed estimates in the last {:.1f} s; newest: {}", problems,

@@ -61,7 +61,8 @@ void VisualServoComponent::declare_law(const core::Params& params) {
                                               "Low-pass of the camera's correction of the kinematics (VS), s",
                                               core::Range{0.01, 10.0});
   contact_time_constant_s_ = params.declare("contact_time_constant_s", contact_time_constant_s_,
-                                            "The same in the local scan, so the camera's depth noise stays out, s",
+                                            "The same in the local scan (longer keeps the camera's depth noise out, shorter follows the arm's "
+                                            "changing error in plane), s",
                                             core::Range{0.01, 100.0});
   if (core::Status s = correction_.configure(correction); !s) reject(params, "correction_time_constant_s", s.message());
   correction_time_constant_ = correction.time_constant_s;
@@ -203,15 +204,12 @@ void VisualServoComponent::on_measured_cp(const geometry_msgs::msg::PoseStamped&
   if (local_phase_ && depth_->enabled()) feed_depth_measurement(pose, stamp_ns);
 }
 
-// The tip's insertion along the probe axis since the local scan began, from the kinematics
-// through the camera correction: the depth servo corrects its prediction of each frame's depth
-// with it. Through the correction, because the correction moves the kinematic target as it
-// adapts (by 0.2 mm over a scan on the simulated arm) while the tip it aims stays put: the raw
-// kinematic insertion would tell the servo of depth changes that never happened, and its
-// surface estimate, held in the commanded depth, would drift apart from the frames' depths.
+// The tip's kinematic insertion along the probe axis since the local scan began: the depth
+// servo corrects its prediction of each frame's depth with it. It is the arm's own motion, the
+// camera correction's included (the correction moves the kinematic target as it adapts); the
+// servo takes the difference from its own commands as the model's bias and commands less it.
 void VisualServoComponent::feed_depth_measurement(const Eigen::Isometry3d& T_base_ee, std::int64_t stamp_ns) {
-  const Eigen::Isometry3d tip =
-      correction_.correction() * T_base_camera_.inverse() * T_base_ee * law_.T_effector_tip();
+  const Eigen::Isometry3d tip = T_base_camera_.inverse() * T_base_ee * law_.T_effector_tip();
   if (!depth_reference_) depth_reference_ = tip;
   depth_->add_measured_offset(stamp_ns, (depth_reference_->inverse() * tip).translation().z() * 1e3);
 }
@@ -279,7 +277,10 @@ std::optional<Eigen::Isometry3d> VisualServoComponent::candidate(const Eigen::Is
 
 // VS on the low-passed camera correction (camera_correction.hpp says why not the paper's
 // per-step form); in LOCAL the depth along the probe axis is the depth servo's, and the
-// correction adapts slowly there, so the camera's depth noise stays out of the contact.
+// correction has its own time constant there: 2 s kept the camera's depth noise out but left
+// the arm's error, which changes as the wrist's backlash turns over, uncorrected in plane
+// (true tip 0.13 mm from the spiral's path); 0.3 s: 0.10 mm, the depth servo taking up what
+// the correction moves along the axis (it sees it in the arm's measured insertion).
 Eigen::Isometry3d VisualServoComponent::visual_command(const Eigen::Isometry3d& desired) {
   const Eigen::Isometry3d& T_ed = law_.T_effector_tip();
   const Eigen::Isometry3d kinematic_tip = T_base_camera_.inverse() * *measured_cp_ * T_ed;

@@ -68,7 +68,7 @@ class VisualServoComponent : public core::Component {
   TimedPath path_;
   CameraCorrection correction_;
   double correction_time_constant_ = 0.2;
-  double contact_time_constant_s_ = 2.0;
+  double contact_time_constant_s_ = 0.3;
   double depth_offset_m_ = 0.0;  ///< the depth servo's increments since LOCAL began
   std::optional<Eigen::Isometry3d> depth_reference_;  ///< kinematic tip T_C^D when LOCAL began
   std::unique_ptr<DepthServoShell> depth_;

@@ -349,6 +349,7 @@ TEST_F(PoseFilterComponentTest, BadParametersAreRefusedNamingTheKey) {
       {"rate_hz", "50"},          {"stale_after_s", "0.01"},      {"fusion", "kalman"},
       {"accel_psd_translation", "0"}, {"window_s", "-1"},         {"camera_position_sd_m", "0"},
       {"stale_after_s", "0.6"},   {"pcle_offset_psd", "1e-3"},   {"estimate_pcle_offset", "maybe"},
+      {"pcle_gate_sigma", "-1"},
   };
   for (const auto& [key, value] : bad) {
     endoscan::core::Node node(*context_, "pose_filter", params({{key, value}}));
@@ -377,7 +378,7 @@ TEST_F(PoseFilterComponentTest, ConfigFileGivesEveryParameterAtItsDefault) {
     EXPECT_TRUE(node.params().has_value(d.key)) << d.key << " missing from " << file;
     EXPECT_EQ(d.value, d.default_value) << d.key;
   }
-  EXPECT_EQ(checked, 17U);  // 14 filter options, rate_hz, stale_after_s, stats_period_s
+  EXPECT_EQ(checked, 18U);  // 15 filter options, rate_hz, stale_after_s, stats_period_s
 }
 
 }  // namespace

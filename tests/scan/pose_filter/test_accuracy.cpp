@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
 namespace endoscan::scan::test {
 namespace {
@@ -136,6 +137,42 @@ TEST(PoseFilterAccuracy, CameraOnlyOutOfContactStillTracks) {
   const double t = sim.config().duration_s - 0.01;
   ASSERT_TRUE(f.estimate_at(ns(t), &e));
   EXPECT_LT((e.pose.translation() - sim.position(t)).norm(), 2e-4);
+}
+
+/// Worst position error over the 0.5 s after a mosaic jump of 0.4 mm at 8 s (every later pCLE
+/// position shifted by it, as after a false match), and the jumps the filter counted.
+std::pair<double, std::uint64_t> error_after_mosaic_jump(const PoseFilterOptions& options) {
+  ProbeSim sim;
+  KalmanPoseFilter f;
+  EXPECT_TRUE(f.configure(options));
+  EXPECT_TRUE(f.set_region("r1", sim.filter_T_mosaic()));
+  double worst_m = 0.0;
+  for (Delivery d : sim.deliveries(true, 0.0)) {
+    const double t = static_cast<double>(d.arrival_ns) * 1e-9;
+    if (!d.camera && t > 8.0) d.pcle.x_um += 400.0;
+    EXPECT_TRUE(deliver(f, d));
+    PoseEstimate e;
+    if (t < 7.5 || t > 8.5 || !f.estimate_at(d.arrival_ns, &e)) continue;
+    worst_m = std::max(worst_m, (e.pose.translation() - sim.position(t)).norm());
+  }
+  return {worst_m, f.pcle_jumps()};
+}
+
+// The probe cannot move 0.4 mm in one frame; the mosaic can (a false match, a frame placed at
+// the camera's estimate). The gate gives the jump to the offset states; without it the
+// position follows the mosaic and the visual servo drags the probe after it.
+TEST(PoseFilterAccuracy, AMosaicJumpMovesTheOffsetNotThePosition) {
+  const auto [gated_m, jumps] = error_after_mosaic_jump({});
+  PoseFilterOptions no_gate;
+  no_gate.pcle_gate_sigma = 0.0;
+  const auto [ungated_m, no_jumps] = error_after_mosaic_jump(no_gate);
+  std::printf("  worst error around a 0.4 mm mosaic jump: gated %.3f mm (%llu jumps), ungated %.3f mm\n",
+              gated_m * 1e3, static_cast<unsigned long long>(jumps), ungated_m * 1e3);
+  EXPECT_LT(gated_m, 5e-5);
+  EXPECT_GE(jumps, 1U);
+  EXPECT_LE(jumps, 2U);  // the jump once (maybe its first frames twice), not every frame after it
+  EXPECT_GT(ungated_m, 2e-4);
+  EXPECT_EQ(no_jumps, 0U);
 }
 
 TEST(PoseFilterAccuracy, PcleOnlyForAWhileKeepsTheOutOfPlaneCovarianceFinite) {

@@ -39,6 +39,9 @@ TEST(PoseFilterBadInput, OptionsRejectedNamingTheField) {
   o.pcle_offset_psd = 1.0;
   expect_rejected(o, "pcle_offset_psd");
   o = {};
+  o.pcle_gate_sigma = -1.0;
+  expect_rejected(o, "pcle_gate_sigma");
+  o = {};
   o.window_s = 0.0;
   expect_rejected(o, "window_s");
   o = {};

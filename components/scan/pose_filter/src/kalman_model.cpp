@@ -104,6 +104,16 @@ void enter_region(FilterState& state, int region, const PoseFilterOptions& optio
   }
 }
 
+void absorb_mosaic_jump(FilterState& state, const Innovation<2>& in, const PoseFilterOptions& options) {
+  ++state.pcle_jumps;
+  if (!options.estimate_pcle_offset) return;
+  state.x.segment<2>(kOffset) += in.e;
+  state.P.middleRows<2>(kOffset).setZero();
+  state.P.middleCols<2>(kOffset).setZero();
+  const double sd = options.pcle_offset_initial_sd_m;
+  state.P.block<2, 2>(kOffset, kOffset).diagonal().setConstant(sd * sd);
+}
+
 void apply(FilterState& state, const Correction& c) {
   state.x += c.dx;
   state.x.segment<3>(kAng) = wrap_angles(state.x.segment<3>(kAng));

@@ -32,6 +32,7 @@ struct FilterState {
   std::int64_t stamp_ns = 0;
   bool initialized = false;
   int region = -1;  ///< the region the offset states belong to, -1 for none yet
+  std::uint64_t pcle_jumps = 0;  ///< pCLE positions past the gate (kept in the state: replays recount)
 };
 
 /// A linear measurement: innovation e = z - H x, its Jacobian H and noise R.
@@ -69,6 +70,20 @@ Innovation<2> pcle_innovation(const FilterState& state, const Eigen::Vector2d& x
 
 /// Starts the offset states of a new region (zero, initial sd) when region differs.
 void enter_region(FilterState& state, int region, const PoseFilterOptions& options);
+
+/// True when the innovation lies beyond gate_sigma standard deviations of its prediction
+/// (Mahalanobis distance; gate_sigma 0: never).
+template <int M>
+bool beyond_gate(const FilterState& state, const Innovation<M>& in, double gate_sigma) {
+  if (gate_sigma <= 0.0) return false;
+  const Eigen::Matrix<double, M, M> S = in.H * state.P * in.H.transpose() + in.R;
+  return in.e.dot(S.llt().solve(in.e)) > gate_sigma * gate_sigma;
+}
+
+/// A pCLE position past the gate: the mosaic jumped, the probe did not. With offset states the
+/// offset takes the whole innovation and its initial sd (its correlations dropped); the rest of
+/// the state stays. Counted in state.pcle_jumps.
+void absorb_mosaic_jump(FilterState& state, const Innovation<2>& in, const PoseFilterOptions& options);
 
 /// Adds dx to the state, takes the corrected covariance and wraps the angles.
 void apply(FilterState& state, const Correction& c);

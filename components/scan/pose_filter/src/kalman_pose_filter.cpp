@@ -232,6 +232,10 @@ void KalmanPoseFilter::replay(std::size_t from) {
   }
 }
 
+std::uint64_t KalmanPoseFilter::pcle_jumps() const {
+  return history_.empty() ? base_->pcle_jumps : history_.back().after.pcle_jumps;
+}
+
 bool KalmanPoseFilter::pairable(std::size_t i, const FilterState& state) const {
   if (options_.fusion != FusionMode::kAveraged || !state.initialized ||
       i + 1 >= history_.size()) {
@@ -256,8 +260,12 @@ void KalmanPoseFilter::apply_single(const Entry& entry, FilterState& state) cons
   }
   model::enter_region(state, entry.region, options_);
   const Eigen::Isometry3d& T = regions_[static_cast<std::size_t>(entry.region)].T_camera_mosaic;
-  model::apply(state, model::correction(
-                          state, model::pcle_innovation(state, entry.pcle_xy_m, T, options_)));
+  const model::Innovation<2> in = model::pcle_innovation(state, entry.pcle_xy_m, T, options_);
+  if (model::beyond_gate(state, in, options_.pcle_gate_sigma)) {
+    model::absorb_mosaic_jump(state, in, options_);
+    return;
+  }
+  model::apply(state, model::correction(state, in));
 }
 
 void KalmanPoseFilter::apply_pair(const Entry& first, const Entry& second,
@@ -270,8 +278,14 @@ void KalmanPoseFilter::apply_pair(const Entry& first, const Entry& second,
   const Eigen::Isometry3d& T = regions_[static_cast<std::size_t>(pcle.region)].T_camera_mosaic;
   const model::Correction c_c =
       model::correction(state, model::camera_innovation(state, camera.camera, options_));
-  const model::Correction c_p =
-      model::correction(state, model::pcle_innovation(state, pcle.pcle_xy_m, T, options_));
+  const model::Innovation<2> in = model::pcle_innovation(state, pcle.pcle_xy_m, T, options_);
+  if (model::beyond_gate(state, in, options_.pcle_gate_sigma)) {
+    // The mosaic jumped: the camera's correction alone, then the offset takes up the jump.
+    model::apply(state, c_c);
+    model::absorb_mosaic_jump(state, model::pcle_innovation(state, pcle.pcle_xy_m, T, options_), options_);
+    return;
+  }
+  const model::Correction c_p = model::correction(state, in);
   model::apply(state, {0.5 * (c_c.dx + c_p.dx), 0.5 * (c_c.P + c_p.P)});
 }
 

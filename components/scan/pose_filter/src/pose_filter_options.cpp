@@ -39,6 +39,7 @@ Status validate_pose_filter_options(const PoseFilterOptions& o) {
       {"pcle_position_sd_m", o.pcle_position_sd_m, 0.0, 0.01, true, "m"},
       {"pcle_offset_initial_sd_m", o.pcle_offset_initial_sd_m, 0.0, 0.01, true, "m"},
       {"pcle_offset_psd", o.pcle_offset_psd, 0.0, 1e-6, true, "m^2/s"},
+      {"pcle_gate_sigma", o.pcle_gate_sigma, 0.0, 1000.0, false, "(standard deviations)"},
       {"initial_velocity_sd_mps", o.initial_velocity_sd_mps, 0.0, 1.0, true, "m/s"},
       {"initial_rate_sd_radps", o.initial_rate_sd_radps, 0.0, 10.0, true, "rad/s"},
       {"window_s", o.window_s, 0.01, 5.0, false, "s"},

@@ -62,6 +62,8 @@ class KalmanPoseFilter {
   /// Stamp of the newest measurement accepted (0 before any).
   std::int64_t newest_stamp_ns() const { return newest_stamp_ns_; }
   const PoseFilterCounters& counters() const { return counters_; }
+  /// pCLE positions past the gate since the filter started (mosaic jumps the offset took up).
+  std::uint64_t pcle_jumps() const;
   const PoseFilterOptions& options() const { return options_; }
 
  private:

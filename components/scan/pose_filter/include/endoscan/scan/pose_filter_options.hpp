@@ -42,6 +42,12 @@ struct PoseFilterOptions {
   double pcle_offset_initial_sd_m = 5e-5;
   /// Offset random-walk psd, m^2/s, in (0, 1e-6] (1e-11: about 3 um of drift per s^0.5).
   double pcle_offset_psd = 1e-11;
+  /// A pCLE position whose innovation lies beyond this many standard deviations (Mahalanobis,
+  /// in [0, 1000]; 0: no gate) is a jump of the mosaic, not of the probe (a false match, a
+  /// frame placed at the camera's estimate): the offset states take it up at once, with their
+  /// initial sd again, and the position stays. Without offset states it is ignored. Default 8:
+  /// a probe moves ~12 um between frames at 1 mm/s, a mosaic's false match 0.1-0.9 mm.
+  double pcle_gate_sigma = 8.0;
   /// Velocity sd at initialisation, m/s, in (0, 1].
   double initial_velocity_sd_mps = 2e-3;
   /// Euler rate sd at initialisation, rad/s, in (0, 10].
