@@ -9,6 +9,7 @@
 #include "endoscan/scan/local_trajectory.hpp"
 #include "endoscan/scan/safety_supervisor.hpp"
 #include "endoscan/scan/servo_law.hpp"
+#include "endoscan/scan/start_pose.hpp"
 #include "endoscan/scan/waypoint_follower.hpp"
 
 #include <algorithm>
@@ -454,8 +455,12 @@ core::Status run_visual(const ServoEvaluationOptions& options, const scan::Servo
   if (core::Status s = runner.preroll(kPrerollS); !s) return s;
   Isometry3d T_camera_standby = Isometry3d::Identity();
   if (core::Status s = runner.estimate_tip(&T_camera_standby); !s) return s;
-  const Isometry3d T_camera_start = calibration.T_base_camera.inverse() * poses.T_base_start *
-                                    calibration.T_effector_marker * calibration.T_marker_tip;
+  // Turned about the probe axis so that the marker faces the camera, as the planner turns every
+  // start pose of a scan: a drawn start left as it is put the marker of one nominal-hand-eye
+  // trial 51 deg off the line of sight, where the tracker lost it for most of the trial.
+  const Isometry3d T_camera_start = scan::face_marker_to_camera(
+      calibration.T_base_camera.inverse() * poses.T_base_start * calibration.T_effector_marker * calibration.T_marker_tip,
+      calibration.T_marker_tip.inverse());
   if (core::Status s = path->plan(T_camera_standby, T_camera_start, options); !s) {
     return core::Status::error("trajectory: " + s.message());
   }
