@@ -31,6 +31,6 @@ gtest_discover_tests(integration_tests TEST_FILTER "OneBoxScan.*"
 # ASan, a third of that job's test time, so the asan test preset leaves out
 # long_evaluation; their libraries and components have their own ASan tests.
 gtest_discover_tests(integration_tests TEST_FILTER "CalibrateMarkerCli.*:EvaluateServoCli.*"
-  PROPERTIES TIMEOUT 400 LABELS "integration;long_evaluation")
+  PROPERTIES TIMEOUT 400 LABELS long_evaluation)
 gtest_discover_tests(integration_tests TEST_FILTER "Transports/*"
   PROPERTIES TIMEOUT 90 LABELS integration RUN_SERIAL TRUE)

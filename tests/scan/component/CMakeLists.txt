@@ -9,6 +9,6 @@ foreach(source ${test_sources})
   target_link_libraries(scan_${component}_tests PRIVATE endoscan_scan_${component}
     endoscan_test_support GTest::gtest_main endoscan_warnings)
   target_compile_definitions(scan_${component}_tests PRIVATE ENDOSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(scan_${component}_tests PROPERTIES TIMEOUT 120 LABELS "scan;integration"
+  gtest_discover_tests(scan_${component}_tests PROPERTIES TIMEOUT 120 LABELS scan
     DISCOVERY_TIMEOUT 60)
 endforeach()

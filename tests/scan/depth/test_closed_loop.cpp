@@ -33,6 +33,17 @@ void print(const char* name, const depth_test::LoopResult& r) {
               r.relieved_frame);
 }
 
+/// Contact found, then held in at least `min_fraction` of the frames after it, never pressed
+/// past `max_indentation_um`, no over-pressure, in contact at the end.
+void expect_contact_held(const depth_test::LoopResult& r, double min_fraction, double max_indentation_um) {
+  EXPECT_FALSE(r.errors);
+  EXPECT_GE(r.first_contact_frame, 0);
+  EXPECT_GE(r.contact_frames, min_fraction * r.counted_frames);
+  EXPECT_LE(r.indentation_max_um, max_indentation_um);
+  EXPECT_FALSE(r.pressure_seen);
+  EXPECT_EQ(r.final_state, DepthState::kInContact);
+}
+
 // The aim is 95 % of frames in contact and 50 um of indentation at most. Measured on these
 // seeds: 88.9-89.7 % in contact, indentation at most 39-60 um (before the servo commanded its
 // surface less the model's bias: 90.6-91.8 %, 39-49 um, the bias being a few um here). The
@@ -47,13 +58,8 @@ TEST(DepthClosedLoop, FindsAndHoldsContactAlongARippledLine) {
     setup.seed = seed;
     const depth_test::LoopResult r = depth_test::run_loop(setup, servo, surface);
     print("line", r);
-    EXPECT_FALSE(r.errors);
-    ASSERT_GE(r.first_contact_frame, 0);
+    expect_contact_held(r, 0.88, 60.0);
     EXPECT_LT(r.first_contact_frame, 2 * kRateHz);  // 0.5 mm at 0.5 mm/s plus touching down
-    EXPECT_GE(r.contact_frames, 0.88 * r.counted_frames);
-    EXPECT_LE(r.indentation_max_um, 60.0);
-    EXPECT_FALSE(r.pressure_seen);
-    EXPECT_EQ(r.final_state, DepthState::kInContact);
   }
 }
 
@@ -71,12 +77,7 @@ TEST(DepthClosedLoop, HoldsContactWhenTheArmMovesDeeperByItselfAtTheStart) {
     setup.approach_m = 0.0003;
     const depth_test::LoopResult r = depth_test::run_loop(setup, servo, surface);
     print("arm moving by itself", r);
-    EXPECT_FALSE(r.errors);
-    ASSERT_GE(r.first_contact_frame, 0);
-    EXPECT_GE(r.contact_frames, 0.85 * r.counted_frames);
-    EXPECT_LE(r.indentation_max_um, 60.0);
-    EXPECT_FALSE(r.pressure_seen);
-    EXPECT_EQ(r.final_state, DepthState::kInContact);
+    expect_contact_held(r, 0.85, 60.0);
   }
 }
 
