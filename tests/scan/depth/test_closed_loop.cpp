@@ -150,4 +150,3 @@ TEST(DepthClosedLoop, NoSurfaceWithinReachGivesNoContact) {
 }
 
 }  // namespace
-

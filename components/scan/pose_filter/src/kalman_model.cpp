@@ -17,6 +17,15 @@ void add_cv_noise(StateMatrix& Q, int pos, int vel, double psd, double dt) {
   }
 }
 
+/// The offset states uncorrelated with the rest, at their initial sd (zero without them).
+void restart_offset_covariance(FilterState& state, const PoseFilterOptions& options) {
+  state.P.middleRows<2>(kOffset).setZero();
+  state.P.middleCols<2>(kOffset).setZero();
+  if (!options.estimate_pcle_offset) return;
+  const double sd = options.pcle_offset_initial_sd_m;
+  state.P.block<2, 2>(kOffset, kOffset).diagonal().setConstant(sd * sd);
+}
+
 }  // namespace
 
 void predict(FilterState& state, std::int64_t stamp_ns, const PoseFilterOptions& options) {
@@ -96,22 +105,14 @@ void enter_region(FilterState& state, int region, const PoseFilterOptions& optio
   if (state.region == region) return;
   state.region = region;
   state.x.segment<2>(kOffset).setZero();
-  state.P.middleRows<2>(kOffset).setZero();
-  state.P.middleCols<2>(kOffset).setZero();
-  if (options.estimate_pcle_offset) {
-    const double sd = options.pcle_offset_initial_sd_m;
-    state.P.block<2, 2>(kOffset, kOffset).diagonal().setConstant(sd * sd);
-  }
+  restart_offset_covariance(state, options);
 }
 
 void absorb_mosaic_jump(FilterState& state, const Innovation<2>& in, const PoseFilterOptions& options) {
   ++state.pcle_jumps;
   if (!options.estimate_pcle_offset) return;
   state.x.segment<2>(kOffset) += in.e;
-  state.P.middleRows<2>(kOffset).setZero();
-  state.P.middleCols<2>(kOffset).setZero();
-  const double sd = options.pcle_offset_initial_sd_m;
-  state.P.block<2, 2>(kOffset, kOffset).diagonal().setConstant(sd * sd);
+  restart_offset_covariance(state, options);
 }
 
 void apply(FilterState& state, const Correction& c) {
