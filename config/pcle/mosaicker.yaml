@@ -9,6 +9,9 @@ mosaicker:
     drift_correction: true      # register against earlier frames where the path comes back
     max_shift_px: 40.0          # farther from the predicted motion: a jump, rejected
     lost_search_px: 60          # search radius for the first frame after an unusable one
+    lost_min_ncc: 0.7           # ... and the NCC it needs (weaker peaks after a gap are mostly false)
+    camera_offset_frames: 100   # registered frames the mosaic-minus-camera offset averages over
+    camera_gate_um: 100.0       # a frame registered farther from the camera's track (+ offset) is placed on it
     min_ncc: 0.5                # lower NCC peak: low confidence, rejected
     search_px: 24               # search radius around the prediction (80 Hz, up to ~3 mm/s)
     dark_mean_dn: 12.0          # darker frames are out of contact

@@ -18,7 +18,7 @@ include(GoogleTest)
 # The transport round trips move 1.2 MB frames over shared memory alone; beside the stereo
 # tests' simulators under ASan they miss their 20 s (they pass in about 1 s alone), so they
 # run by themselves.
-gtest_discover_tests(integration_tests TEST_FILTER "-Transports/*:CalibrateMarkerCli.*:OneBoxScan.*:EvaluateServoCli.*"
+gtest_discover_tests(integration_tests TEST_FILTER "-Transports/*:CalibrateMarkerCli.*:OneBoxScan.*:EvaluateServoCli.*:EvaluatePatternsCli.*"
   PROPERTIES TIMEOUT 90 LABELS integration)
 # The whole system scanning on the sim, faults injected one after the other: about a minute.
 # Not under ASan (the asan test preset leaves out whole_system): there the sim and six
@@ -32,5 +32,10 @@ gtest_discover_tests(integration_tests TEST_FILTER "OneBoxScan.*"
 # long_evaluation; their libraries and components have their own ASan tests.
 gtest_discover_tests(integration_tests TEST_FILTER "CalibrateMarkerCli.*:EvaluateServoCli.*"
   PROPERTIES TIMEOUT 400 LABELS long_evaluation)
+# Both scan patterns through the whole system against the coverage target (about 140 s): by
+# itself, since six processes and the sim beside another test's fall behind real time, and
+# not under ASan, like the other evaluations.
+gtest_discover_tests(integration_tests TEST_FILTER "EvaluatePatternsCli.*"
+  PROPERTIES TIMEOUT 400 LABELS long_evaluation RUN_SERIAL TRUE)
 gtest_discover_tests(integration_tests TEST_FILTER "Transports/*"
   PROPERTIES TIMEOUT 90 LABELS integration RUN_SERIAL TRUE)

@@ -424,19 +424,19 @@ cv::Mat centre_crop(const cv::Mat& image, cv::Size size) {
 
 // ---- the mosaic's track ---------------------------------------------------------------
 
-// The true tip at `t_ns` on the plane (um), linear between the samples either side when both
-// are within window_ns (the truth and the pCLE frames are not sampled together: at 1 mm/s a
-// nearest sample 5 ms off would be 5 um off); false if there are none.
-bool true_tip_at(const ScanRecord& record, const std::vector<std::int64_t>& truth_ns, const Eigen::Isometry3d& to_plane,
-                 std::int64_t t_ns, std::int64_t window_ns, Eigen::Vector3d* out_um) {
-  const auto it = std::lower_bound(truth_ns.begin(), truth_ns.end(), t_ns);
-  if (it == truth_ns.end() || it == truth_ns.begin()) return false;
-  const auto i = static_cast<std::size_t>(it - truth_ns.begin());
-  const std::int64_t t0 = truth_ns[i - 1];
-  const std::int64_t t1 = truth_ns[i];
+// The tip of `tips` (stamps `tips_ns`) at `t_ns` on the plane (um), linear between the samples
+// either side when both are within window_ns (the truth and the pCLE frames are not sampled
+// together: at 1 mm/s a nearest sample 5 ms off would be 5 um off); false if there are none.
+bool tip_at(const std::vector<StampedTip>& tips, const std::vector<std::int64_t>& tips_ns, const Eigen::Isometry3d& to_plane,
+            std::int64_t t_ns, std::int64_t window_ns, Eigen::Vector3d* out_um) {
+  const auto it = std::lower_bound(tips_ns.begin(), tips_ns.end(), t_ns);
+  if (it == tips_ns.end() || it == tips_ns.begin()) return false;
+  const auto i = static_cast<std::size_t>(it - tips_ns.begin());
+  const std::int64_t t0 = tips_ns[i - 1];
+  const std::int64_t t1 = tips_ns[i];
   if (t_ns - t0 > window_ns || t1 - t_ns > window_ns) return false;
   const double f = t1 > t0 ? static_cast<double>(t_ns - t0) / static_cast<double>(t1 - t0) : 0.0;
-  const Eigen::Vector3d p = (1.0 - f) * record.truth[i - 1].pose.translation() + f * record.truth[i].pose.translation();
+  const Eigen::Vector3d p = (1.0 - f) * tips[i - 1].pose.translation() + f * tips[i].pose.translation();
   *out_um = kUmPerM * (to_plane * p);
   return true;
 }
@@ -505,21 +505,41 @@ void fit_points(std::vector<Eigen::Vector2d> mosaic_um, const std::vector<Eigen:
   out->free_rms_um = point_residuals(similarity, mosaic_um, true_um).rms_um;
 }
 
-// Every /mosaic/shift beside the true tip nearest it (on the start plane, um): where the
-// mosaic went astray, for a look with any plotting tool.
+std::vector<std::int64_t> stamps_of(const std::vector<StampedTip>& tips) {
+  std::vector<std::int64_t> stamps_ns;
+  stamps_ns.reserve(tips.size());
+  for (const StampedTip& t : tips) stamps_ns.push_back(t.stamp_ns);
+  return stamps_ns;
+}
+
+// ",x,y" on the plane (um), or ",," where `tips` has no sample near t_ns.
+std::string plane_columns(const std::vector<StampedTip>& tips, const std::vector<std::int64_t>& tips_ns,
+                          const Eigen::Isometry3d& to_plane, std::int64_t t_ns, std::int64_t window_ns) {
+  Eigen::Vector3d p;
+  if (!tip_at(tips, tips_ns, to_plane, t_ns, window_ns, &p)) return ",,";
+  return "," + std::to_string(p.x()) + "," + std::to_string(p.y());
+}
+
+// Every /mosaic/shift beside the true tip at its stamp, and the filtered and the camera's
+// estimates of it (on the start plane, um): where the mosaic went astray and what the
+// estimates it could have been placed by said, for a look with any plotting tool.
 void write_track_csv(const ScanRecord& record, const std::string& path) {
+  constexpr std::int64_t kCameraWindowNs = 100'000'000;  // the marker's poses come at 25 Hz
   if (record.planned_local.empty()) return;
-  std::vector<std::int64_t> truth_ns;
-  for (const StampedTip& t : record.truth) truth_ns.push_back(t.stamp_ns);
+  const std::vector<std::int64_t> truth_ns = stamps_of(record.truth);
+  const std::vector<std::int64_t> filtered_ns = stamps_of(record.filtered);
+  const std::vector<std::int64_t> camera_ns = stamps_of(record.camera);
   const Eigen::Isometry3d to_plane = record.planned_local.front().inverse();
   std::ofstream out(path);
-  out << "t_s,valid,mosaic_x_um,mosaic_y_um,true_x_um,true_y_um\n";
+  out << "t_s,valid,ncc,mosaic_x_um,mosaic_y_um,true_x_um,true_y_um,filtered_x_um,filtered_y_um,camera_x_um,camera_y_um\n";
   const std::int64_t t0 = record.shifts.empty() ? 0 : record.shifts.front().stamp_ns;
   for (const ShiftSample& s : record.shifts) {
     Eigen::Vector3d p;
-    if (!true_tip_at(record, truth_ns, to_plane, s.stamp_ns, kTruthWindowNs, &p)) continue;
-    out << static_cast<double>(s.stamp_ns - t0) / kNsPerS << ',' << (s.valid ? 1 : 0) << ',' << s.x_um << ',' << s.y_um
-        << ',' << p.x() << ',' << p.y() << '\n';
+    if (!tip_at(record.truth, truth_ns, to_plane, s.stamp_ns, kTruthWindowNs, &p)) continue;
+    out << static_cast<double>(s.stamp_ns - t0) / kNsPerS << ',' << (s.valid ? 1 : 0) << ',' << s.ncc << ',' << s.x_um
+        << ',' << s.y_um << ',' << p.x() << ',' << p.y()
+        << plane_columns(record.filtered, filtered_ns, to_plane, s.stamp_ns, kTruthWindowNs)
+        << plane_columns(record.camera, camera_ns, to_plane, s.stamp_ns, kCameraWindowNs) << '\n';
   }
 }
 
@@ -853,8 +873,7 @@ core::Status register_mosaics(const cv::Mat& a, double a_um_per_px, const cv::Ma
 
 core::Status fit_track(const ScanRecord& record, TrackFit* out) {
   if (record.planned_local.empty()) return core::Status::error("fit_track: no local path was recorded");
-  std::vector<std::int64_t> truth_ns;
-  for (const StampedTip& t : record.truth) truth_ns.push_back(t.stamp_ns);
+  const std::vector<std::int64_t> truth_ns = stamps_of(record.truth);
   const Eigen::Isometry3d to_plane = record.planned_local.front().inverse();
   TrackPoints all;
   std::vector<TrackPoints> runs(1);
@@ -868,7 +887,7 @@ core::Status fit_track(const ScanRecord& record, TrackFit* out) {
     }
     ++out->valid;
     Eigen::Vector3d in_camera_um;
-    if (!true_tip_at(record, truth_ns, Eigen::Isometry3d::Identity(), s.stamp_ns, kTruthWindowNs, &in_camera_um)) continue;
+    if (!tip_at(record.truth, truth_ns, Eigen::Isometry3d::Identity(), s.stamp_ns, kTruthWindowNs, &in_camera_um)) continue;
     const Eigen::Vector3d p = kUmPerM * (to_plane * (in_camera_um / kUmPerM));
     all.add({s.x_um, s.y_um}, p.head<2>());
     runs.back().add({s.x_um, s.y_um}, p.head<2>());

@@ -28,6 +28,7 @@ struct ShiftSample {
   double x_um = 0.0;
   double y_um = 0.0;
   bool valid = false;
+  double ncc = 0.0;  ///< 0 for a valid frame placed at the camera's estimate (nothing registered)
 };
 
 /// Everything recorded during one region's scan.
@@ -37,6 +38,7 @@ struct ScanRecord {
   std::vector<Eigen::Isometry3d> planned_local;   ///< /scan/trajectory
   scan::TimedPath local_path;                     ///< the timed local pattern of /servo/path
   std::vector<StampedTip> filtered;               ///< /probe/pose
+  std::vector<StampedTip> camera;                 ///< /probe/camera_pose
   std::vector<StampedTip> truth;                  ///< /sim/truth/probe_tip (simulation only)
   std::vector<ShiftSample> shifts;                ///< /mosaic/shift of this region
   double coverage_fraction = 0.0;

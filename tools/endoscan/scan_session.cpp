@@ -82,12 +82,17 @@ void ScanSession::subscribe() {
       [log = tip_log(&ScanRecord::filtered)](const geometry_msgs::msg::PoseWithCovarianceStamped& m) {
         log(core::from_time_msg(m.header().stamp()), m.pose().pose());
       }));
+  add(n.create_subscription<geometry_msgs::msg::PoseStamped>(
+      "/probe/camera_pose", Q::sensor_data(),
+      [log = tip_log(&ScanRecord::camera)](const geometry_msgs::msg::PoseStamped& m) {
+        log(core::from_time_msg(m.header().stamp()), m.pose());
+      }));
   add(n.create_subscription<endoscan_msgs::msg::MosaicShift>(
       "/mosaic/shift", Q::default_profile().with_depth(100), [this](const endoscan_msgs::msg::MosaicShift& m) {
         std::lock_guard<std::mutex> lock(mutex_);
         if (!started_ || finished_ || m.region_id() != args_.region_id) return;
         record_.shifts.push_back({core::from_time_msg(m.header().stamp()), m.dx_um(), m.dy_um(), m.x_um(), m.y_um(),
-                                  m.valid()});
+                                  m.valid(), m.ncc()});
       }));
   // Ground truth, for the accuracy summary only; present only when the simulator runs.
   add(n.create_subscription<geometry_msgs::msg::PoseStamped>(

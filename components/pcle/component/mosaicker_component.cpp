@@ -17,7 +17,6 @@ namespace {
 
 using Q = core::QosProfile;
 constexpr double kPi = 3.14159265358979323846;
-constexpr std::size_t kMaxPoses = 64;  ///< ~2.5 s of the 25 Hz marker poses
 
 /// "dark 12, jump 1": the invalid frames of a period by reason.
 std::string invalid_reasons(const std::array<std::uint64_t, kMosaicStatuses>& by_status) {
@@ -98,19 +97,6 @@ core::Status image_msg_to_mono8(const sensor_msgs::msg::Image& msg, cv::Mat* buf
   return core::Status::ok();
 }
 
-int downscale_canvas(const cv::Mat& canvas, int max_px, cv::Mat* out) {
-  const int longest = std::max(canvas.cols, canvas.rows);
-  const int factor = std::max(1, (longest + max_px - 1) / std::max(1, max_px));
-  if (factor == 1) {
-    *out = canvas;
-    return 1;
-  }
-  const cv::Size size(canvas.cols / factor, canvas.rows / factor);
-  const cv::Mat whole_blocks = canvas(cv::Rect(0, 0, size.width * factor, size.height * factor));
-  cv::resize(whole_blocks, *out, size, 0.0, 0.0, cv::INTER_AREA);
-  return factor;
-}
-
 MosaickerComponent::MosaickerComponent(core::Node& node, const core::Params& params)
     : node_(node), mosaicker_(declare_options(params)), last_summary_(std::chrono::steady_clock::now()) {
   declare_outputs(params);
@@ -124,7 +110,8 @@ MosaickerComponent::MosaickerComponent(core::Node& node, const core::Params& par
   status_sub_ = node.create_subscription<endoscan_msgs::msg::ScanStatus>(
       "/scan/status", Q::default_profile(), [this](const endoscan_msgs::msg::ScanStatus& m) { on_status(m); });
   pose_sub_ = node.create_subscription<geometry_msgs::msg::PoseStamped>(
-      "/probe/camera_pose", Q::sensor_data(), [this](const geometry_msgs::msg::PoseStamped& m) { on_camera_pose(m); });
+      "/probe/camera_pose", Q::sensor_data().with_depth(50),  // 2 s: a stall must not lose the track
+      [this](const geometry_msgs::msg::PoseStamped& m) { on_camera_pose(m); });
   publish_timer_ = node.create_timer(1.0 / image_rate_hz_, [this] { publish_mosaic(); });
   stats_timer_ = node.create_timer(stats_period_s_, [this] { log_summary(); });
   start_region(region_id_);
@@ -154,6 +141,10 @@ MosaickerOptions MosaickerComponent::declare_options(const core::Params& params)
                                   core::Range{1.0, 200.0});
   o.lost_search_px = params.declare("lost_search_px", o.lost_search_px,
                                     "Search radius for the first frame after an unusable one, px", core::Range{4, 200});
+  o.lost_min_ncc = params.declare("lost_min_ncc", o.lost_min_ncc,
+                                  "NCC the first frame after an unusable one needs to register (else it is placed "
+                                  "by the camera's track, or rejected)",
+                                  core::Range{0.0, 1.0});
   o.registrar.min_ncc = params.declare("min_ncc", o.registrar.min_ncc,
                                        "A lower NCC peak is low confidence (frame rejected)", core::Range{0.0, 1.0});
   o.registrar.search_px = params.declare("search_px", o.registrar.search_px,
@@ -187,6 +178,16 @@ void MosaickerComponent::declare_outputs(const core::Params& params) {
   stats_period_s_ = params.declare("stats_period_s", stats_period_s_,
                                    "Period of the one-line summary (frames, valid %, cost), s", core::Range{0.1, 3600.0});
   T_tip_image_ = Eigen::Isometry3d(Eigen::AngleAxisd(image_rotation_deg_ * kPi / 180.0, Eigen::Vector3d::UnitZ()));
+  camera_gate_um_ = params.declare("camera_gate_um", camera_gate_um_,
+                                   "A frame registered farther than this from where the camera's track (with the "
+                                   "learnt offset) puts it is placed there instead, um",
+                                   core::Range{10.0, 100000.0});
+  GapBridgeOptions bridge;
+  bridge.offset_frames = params.declare("camera_offset_frames", bridge.offset_frames,
+                                        "Registered frames the offset between the mosaic and the camera's track of "
+                                        "the tip is averaged over (frames across a gap are placed with it)",
+                                        core::Range{1, 100000});
+  bridge_ = GapBridge(bridge);
 }
 
 void MosaickerComponent::on_image(const sensor_msgs::msg::Image& msg) {
@@ -194,7 +195,15 @@ void MosaickerComponent::on_image(const sensor_msgs::msg::Image& msg) {
   const std::int64_t stamp_ns = core::from_time_msg(msg.header().stamp());
   cv::Mat frame;
   const core::Status converted = image_msg_to_mono8(msg, &mono8_, &frame);
-  if (mosaicker_.lost()) predict_across_gap(stamp_ns);
+  if (const std::optional<cv::Point2d> expected_px = bridge_.predict(stamp_ns)) {
+    mosaicker_.expect_near(*expected_px, camera_gate_um_ / mosaicker_.um_per_px());
+  } else if (bridge_.has_origin()) {
+    // The camera's poses stopped coming or fell behind (a stalled process): a frame after a gap
+    // waits for them rather than registering unchecked, which on sparse structure goes astray.
+    mosaicker_.estimate_missing();
+    ++period_.unchecked;
+  }
+  predict_across_gap(stamp_ns);  // used if this frame comes after a lost one or a gap in the stamps
   // A bad message still goes through process() (empty frame -> kBadInput), which counts it.
   const MosaicStep step = mosaicker_.process(converted ? frame : cv::Mat(), stamp_ns);
   if (step.status == MosaicStatus::kBadInput) warn_bad_input(converted ? step.message : converted.message());
@@ -205,37 +214,20 @@ void MosaickerComponent::on_image(const sensor_msgs::msg::Image& msg) {
   period_.cost_ms_max = std::max(period_.cost_ms_max, cost_ms);
 }
 
-// While out of contact the probe moves on; the held position then puts the next frame where
-// the probe was, possibly more than a field of view away. The camera's track of the tip since
-// the region's first frame, brought into the mosaic through T_C^I, says where to look (and
-// where to place the frame if nothing registers): from the origin, not from the last valid
-// frame, so that the camera's noise does not add up over the gaps of a scan. Gaps the
-// mosaicker's own search spans are left to it.
+// While out of contact, or over untextured tissue, the probe moves on; the held position then
+// puts the next frame where the probe was, possibly more than a field of view away. The
+// camera's track of the tip, brought into the mosaic through T_C^I and the offset the
+// registered frames taught the bridge, says where to look (and where to place the frame if
+// nothing registers): anchored to the whole region, so that neither a false match before the
+// gap nor the camera's noise adds up over the gaps of a scan. Gaps the mosaicker's own search
+// spans are left to it.
 void MosaickerComponent::predict_across_gap(std::int64_t stamp_ns) {
-  if (!origin_pose_) return;
-  const std::optional<Eigen::Vector3d> now_m = camera_tip_at(stamp_ns);
-  if (!now_m) return;
-  const Eigen::Vector3d from_origin_m = origin_pose_->linear().transpose() * (*now_m - origin_pose_->translation());
-  const cv::Point2d predicted_px = cv::Point2d(from_origin_m.x(), from_origin_m.y()) * (1e6 / mosaicker_.um_per_px());
+  const std::optional<cv::Point2d> predicted_px = bridge_.predict(stamp_ns);
+  if (!predicted_px) return;
   const cv::Point2d held_px = mosaicker_.position_px();
-  if (std::hypot(predicted_px.x - held_px.x, predicted_px.y - held_px.y) < mosaicker_.options().lost_search_px) return;
-  mosaicker_.predict_lost_position(predicted_px);
+  if (std::hypot(predicted_px->x - held_px.x, predicted_px->y - held_px.y) < mosaicker_.options().lost_search_px) return;
+  mosaicker_.predict_lost_position(*predicted_px);
   ++period_.predicted;
-}
-
-// The mean of the camera's tip positions within kPoseWindowNs of stamp_ns (the marker's 25 Hz
-// poses carry ~0.09 mm of noise each); none when no pose is that near.
-std::optional<Eigen::Vector3d> MosaickerComponent::camera_tip_at(std::int64_t stamp_ns) const {
-  constexpr std::int64_t kPoseWindowNs = 80'000'000;
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  int n = 0;
-  for (const StampedPose& pose : poses_) {
-    if (std::abs(pose.stamp_ns - stamp_ns) > kPoseWindowNs) continue;
-    sum += pose.T_camera_tip.translation();
-    ++n;
-  }
-  if (n == 0) return std::nullopt;
-  return sum / n;
 }
 
 void MosaickerComponent::warn_bad_input(const std::string& why) {
@@ -278,6 +270,7 @@ void MosaickerComponent::track_region(const MosaicStep& step) {
   region_.min_px = cv::Point2d(std::min(region_.min_px.x, p.x), std::min(region_.min_px.y, p.y));
   region_.max_px = cv::Point2d(std::max(region_.max_px.x, p.x), std::max(region_.max_px.y, p.y));
   changed_ = true;
+  if (step.status != MosaicStatus::kPlaced) bridge_.observe(step.stamp_ns, p);
   if (region_.first_valid_stamp_ns < 0) {
     region_.first_valid_stamp_ns = step.stamp_ns;
     take_origin_pose();
@@ -325,39 +318,34 @@ void MosaickerComponent::switch_region(const std::string& region_id) {
 }
 
 void MosaickerComponent::on_camera_pose(const geometry_msgs::msg::PoseStamped& msg) {
-  StampedPose pose;
-  pose.stamp_ns = core::from_time_msg(msg.header().stamp());
-  if (core::Status s = geometry::from_pose_msg(msg.pose(), &pose.T_camera_tip); !s) {
+  Eigen::Isometry3d T_camera_tip;
+  if (core::Status s = geometry::from_pose_msg(msg.pose(), &T_camera_tip); !s) {
     node_.log().debug("/probe/camera_pose ignored: {}", s.message());
     return;
   }
-  poses_.push_back(pose);
-  while (poses_.size() > kMaxPoses) poses_.pop_front();
+  bridge_.add_pose(core::from_time_msg(msg.header().stamp()), T_camera_tip);
   // A pose stamped near the region's first frame may arrive after it (marker latency).
   if (region_.first_valid_stamp_ns >= 0 && !origin_pose_) take_origin_pose();
 }
 
 void MosaickerComponent::take_origin_pose() {
   const auto max_age_ns = static_cast<std::int64_t>(origin_pose_max_age_s_ * 1e9);
-  for (auto it = poses_.rbegin(); it != poses_.rend(); ++it) {
-    if (std::abs(it->stamp_ns - region_.first_valid_stamp_ns) > max_age_ns) continue;
-    origin_pose_ = it->T_camera_tip * T_tip_image_;
-    const Eigen::Vector3d t = origin_pose_->translation();
-    node_.log().info("region {}: origin pose from /probe/camera_pose {:.3f} s from its first frame: "
-                     "({:.2f}, {:.2f}, {:.2f}) mm in the camera frame",
-                     region_id_, 1e-9 * static_cast<double>(it->stamp_ns - region_.first_valid_stamp_ns),
-                     1e3 * t.x(), 1e3 * t.y(), 1e3 * t.z());
-    changed_ = true;
-    return;
-  }
+  const std::optional<Eigen::Isometry3d> T_camera_tip = bridge_.pose_near(region_.first_valid_stamp_ns, max_age_ns);
+  if (!T_camera_tip) return;
+  origin_pose_ = *T_camera_tip * T_tip_image_;
+  bridge_.start_region(*origin_pose_, mosaicker_.um_per_px());
+  const Eigen::Vector3d t = origin_pose_->translation();
+  node_.log().info("region {}: origin pose from /probe/camera_pose near its first frame: "
+                   "({:.2f}, {:.2f}, {:.2f}) mm in the camera frame",
+                   region_id_, 1e3 * t.x(), 1e3 * t.y(), 1e3 * t.z());
+  changed_ = true;
 }
 
 void MosaickerComponent::publish_mosaic() {
   if (!changed_) return;
   changed_ = false;
-  const cv::Mat canvas = mosaicker_.canvas_image();
-  cv::Mat image;
-  const int factor = canvas.empty() ? 1 : downscale_canvas(canvas, image_max_px_, &image);
+  int factor = 1;
+  const cv::Mat& image = mosaicker_.canvas_preview(image_max_px_, &factor);
   fill_info(image, factor);
   if (!image.empty()) {
     image_msg_.header() = info_msg_.header();
@@ -409,6 +397,7 @@ void MosaickerComponent::start_region(const std::string& region_id) {
   mosaicker_.reset();
   region_ = RegionStats();
   origin_pose_.reset();
+  bridge_.clear_region();
   changed_ = true;  // the next tick tells viewers the region changed
   node_.log().info("region {} started (mosaic frame {})", region_id_, frame_id_);
 }
@@ -470,10 +459,10 @@ void MosaickerComponent::log_summary() {
   const double n = static_cast<double>(p.frames);
   const auto placed = p.by_status.at(static_cast<std::size_t>(MosaicStatus::kPlaced));
   node_.log().info("{} frames in {:.1f} s ({:.1f} Hz), {:.1f}% valid (invalid: {}; {} lost frames given the camera's "
-                   "position, {} placed there), cost mean {:.2f} ms max {:.2f} ms; "
+                   "position, {} placed there, {} without a recent camera pose), cost mean {:.2f} ms max {:.2f} ms; "
                    "region {}: {} frames blended, at ({:.0f}, {:.0f}) um",
                    p.frames, elapsed_s, elapsed_s > 0.0 ? n / elapsed_s : 0.0, 100.0 * static_cast<double>(p.valid) / n,
-                   invalid_reasons(p.by_status), p.predicted, placed, p.cost_ms_sum / n, p.cost_ms_max, region_id_, mosaicker_.canvas().frame_count(),
+                   invalid_reasons(p.by_status), p.predicted, placed, p.unchecked, p.cost_ms_sum / n, p.cost_ms_max, region_id_, mosaicker_.canvas().frame_count(),
                    mosaicker_.position_px().x * mosaicker_.um_per_px(), mosaicker_.position_px().y * mosaicker_.um_per_px());
   if (p.bad_input > 0) {
     node_.log().warn("{} unusable /pcle/image frames in the last {:.1f} s (sent as valid = false); newest: {}",

@@ -3,6 +3,7 @@
 /// The `mosaicker` component: /pcle/image -> /mosaic/shift, /mosaic/image, /mosaic/info.
 
 #include "endoscan/core/component.hpp"
+#include "endoscan/pcle/gap_bridge.hpp"
 #include "endoscan/pcle/mosaicker.hpp"
 
 #include <Eigen/Geometry>
@@ -10,7 +11,6 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
-#include <deque>
 #include <memory>
 #include <optional>
 #include <string>
@@ -63,21 +63,16 @@ class MosaickerComponent : public core::Component {
     std::uint64_t valid = 0;
     std::uint64_t bad_input = 0;
     std::uint64_t predicted = 0;  ///< frames given a camera-predicted position across a gap
+    std::uint64_t unchecked = 0;  ///< frames with no recent camera pose to check them by
     std::array<std::uint64_t, kMosaicStatuses> by_status{};
     double cost_ms_sum = 0.0;
     double cost_ms_max = 0.0;
   };
-  struct StampedPose {
-    std::int64_t stamp_ns = 0;
-    Eigen::Isometry3d T_camera_tip = Eigen::Isometry3d::Identity();
-  };
-
   MosaickerOptions declare_options(const core::Params& params);
   void declare_outputs(const core::Params& params);
   void on_image(const sensor_msgs::msg::Image& msg);
   void warn_bad_input(const std::string& why);
   void predict_across_gap(std::int64_t stamp_ns);
-  std::optional<Eigen::Vector3d> camera_tip_at(std::int64_t stamp_ns) const;
   void publish_shift(const MosaicStep& step, std::int64_t stamp_ns);
   void track_region(const MosaicStep& step);
   void on_request(const endoscan_msgs::msg::ScanRequest& msg);
@@ -103,6 +98,7 @@ class MosaickerComponent : public core::Component {
   int image_max_px_ = 2048;
   double image_rate_hz_ = 5.0;
   double origin_pose_max_age_s_ = 0.1;
+  double camera_gate_um_ = 100.0;
   double image_rotation_deg_ = 0.0;
   double stats_period_s_ = 10.0;
   std::string save_dir_;
@@ -112,7 +108,7 @@ class MosaickerComponent : public core::Component {
   bool bad_warned_ = false;              ///< the first bad frame warns, later ones go to the summary
   std::string last_bad_reason_;
   bool changed_ = false;                 ///< something to publish on the next tick
-  std::deque<StampedPose> poses_;        ///< recent /probe/camera_pose, oldest first
+  GapBridge bridge_;                     ///< recent /probe/camera_pose, the camera's track in the mosaic
   std::optional<Eigen::Isometry3d> origin_pose_;  ///< T_C^I of the current region
   cv::Mat mono8_;                        ///< mono16 conversion buffer, reused
   endoscan_msgs::msg::MosaicShift shift_msg_;  ///< reused per frame
@@ -136,10 +132,5 @@ class MosaickerComponent : public core::Component {
 /// the message says). Fails, naming what to check, on another encoding or a buffer that does
 /// not hold height x step bytes.
 core::Status image_msg_to_mono8(const sensor_msgs::msg::Image& msg, cv::Mat* buffer, cv::Mat* out);
-
-/// The canvas reduced by the smallest integer factor that makes neither side exceed max_px
-/// (INTER_AREA over factor x factor blocks; a partial block at the right or bottom edge is
-/// dropped). Returns the factor.
-int downscale_canvas(const cv::Mat& canvas, int max_px, cv::Mat* out);
 
 }  // namespace endoscan::pcle

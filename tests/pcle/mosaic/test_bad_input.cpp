@@ -10,6 +10,8 @@
 namespace endoscan::pcle {
 namespace {
 
+constexpr double kWeakMatchNoiseDn = 40.0;
+
 /// A smooth random texture (blurred noise) large enough for short paths.
 cv::Mat texture() {
   static const cv::Mat tex = [] {
@@ -29,6 +31,17 @@ cv::Mat frame_at(cv::Point2d centre) {
   cv::warpAffine(texture(), f, m, cv::Size(300, 300), cv::INTER_CUBIC | cv::WARP_INVERSE_MAP);
   cv::Mat out;
   f.convertTo(out, CV_8U);
+  return out;
+}
+
+/// frame_at() with strong noise: it still registers, with a weak NCC peak.
+cv::Mat noisy_frame_at(cv::Point2d centre, int seed) {
+  const cv::Mat f = frame_at(centre);
+  cv::Mat noise(f.size(), CV_8SC1);
+  cv::theRNG().state = static_cast<std::uint64_t>(seed);
+  cv::randn(noise, 0.0, kWeakMatchNoiseDn);
+  cv::Mat out;
+  cv::add(f, noise, out, cv::noArray(), CV_8U);
   return out;
 }
 
@@ -117,6 +130,74 @@ TEST(MosaickerBadInput, WithoutAnEstimateALongGapLeavesTheFrameUnplaced) {
   EXPECT_FALSE(step.valid && std::hypot(step.x_px - 450.0, step.y_px - 600.0) < 2.0);
 }
 
+// Registration that slides along a lone edge, or locks onto the wrong period of a grid,
+// is wrong with full confidence: only an outside estimate can tell. A frame registered
+// beyond the estimate's gate is placed at the estimate; one within it keeps its registration.
+TEST(MosaickerBadInput, AFrameFarFromTheOutsideEstimateIsPlacedThere) {
+  Mosaicker m;
+  const cv::Point2d first(300, 300);
+  for (int i = 0; i < 20; ++i) ASSERT_TRUE(m.process(frame_at(first + cv::Point2d(2.0 * i, 0)), i).valid);
+  const cv::Point2d truth = cv::Point2d(40, 0);
+  m.expect_near(truth + cv::Point2d(6, -5), 20.0);
+  const MosaicStep within = m.process(frame_at(first + truth), 20);
+  ASSERT_TRUE(within.valid);
+  EXPECT_EQ(within.status, MosaicStatus::kOk);
+  EXPECT_NEAR(within.x_px, truth.x, 0.2) << "registration kept inside the gate";
+  // The estimate says the probe is 60 px elsewhere (the tissue repeats there, say).
+  const cv::Point2d estimate = truth + cv::Point2d(2, 60);
+  m.expect_near(estimate, 20.0);
+  const MosaicStep overruled = m.process(frame_at(first + truth + cv::Point2d(2, 0)), 21);
+  ASSERT_TRUE(overruled.valid);
+  EXPECT_EQ(overruled.status, MosaicStatus::kPlaced);
+  EXPECT_NEAR(overruled.x_px, estimate.x, 1e-9);
+  EXPECT_NEAR(overruled.y_px, estimate.y, 1e-9);
+  EXPECT_NE(overruled.message.find("gate"), std::string::npos) << overruled.message;
+  // Tracking goes on from the placed frame, and the estimate was for one frame only.
+  const MosaicStep next = m.process(frame_at(first + truth + cv::Point2d(4, 0)), 22);
+  ASSERT_TRUE(next.valid) << next.message;
+  EXPECT_NEAR(next.x_px - overruled.x_px, 2.0, 0.3);
+  EXPECT_NEAR(next.y_px - overruled.y_px, 0.0, 0.3);
+}
+
+// After a gap a weak peak is not trusted: noise that leaves an NCC between min_ncc and
+// lost_min_ncc registers while tracking but not as the first frame after a dark one.
+TEST(MosaickerBadInput, AWeakMatchAfterAGapIsNotTrusted) {
+  for (const double lost_min_ncc : {0.5, 0.95}) {
+    MosaickerOptions options;
+    options.lost_min_ncc = lost_min_ncc;
+    options.drift_correction = false;  // relocalisation has its own threshold
+    Mosaicker m(options);
+    for (int i = 0; i < 10; ++i) ASSERT_TRUE(m.process(frame_at({400.0 + 2.0 * i, 400.0}), i).valid);
+    ASSERT_FALSE(m.process(cv::Mat::zeros(300, 300, CV_8UC1), 10).valid);
+    const MosaicStep back = m.process(noisy_frame_at({422.0, 401.0}, 5), 11);
+    if (lost_min_ncc < 0.9) {
+      ASSERT_TRUE(back.valid) << back.message;
+      EXPECT_LT(back.ncc, 0.95) << "the noise must leave a weak peak";
+      EXPECT_NEAR(back.x_px, 22.0, 0.5);
+    } else {
+      EXPECT_FALSE(back.valid) << "ncc " << back.ncc;
+      EXPECT_EQ(back.status, MosaicStatus::kLowConfidence);
+    }
+  }
+}
+
+// Frames dropped on the way (or a consumer that fell behind) leave the probe an unknown way
+// on: the frame after a gap in the stamps is held to the same standard as one after a lost frame.
+TEST(MosaickerBadInput, AFrameAfterAGapInTheStampsIsTreatedAsAfterALostOne) {
+  MosaickerOptions options;
+  options.lost_min_ncc = 0.95;
+  options.drift_correction = false;
+  Mosaicker m(options);
+  constexpr std::int64_t kPeriodNs = 12'500'000;  // 80 Hz
+  for (int i = 0; i < 10; ++i) ASSERT_TRUE(m.process(frame_at({400.0 + 2.0 * i, 400.0}), i * kPeriodNs).valid);
+  const MosaicStep next = m.process(noisy_frame_at({420.0, 400.0}, 5), 10 * kPeriodNs);
+  ASSERT_TRUE(next.valid) << "the next frame in time registers as usual: " << next.message;
+  const std::int64_t after_gap_ns = 11 * kPeriodNs + options.max_frame_gap_ns;
+  const MosaicStep late = m.process(noisy_frame_at({422.0, 400.0}, 6), after_gap_ns);
+  EXPECT_FALSE(late.valid) << "ncc " << late.ncc;
+  EXPECT_TRUE(m.lost());
+}
+
 TEST(MosaickerBadInput, FlatFrameIsLowTexture) {
   Mosaicker m;
   const MosaicStep flat = m.process(cv::Mat(300, 300, CV_8UC1, cv::Scalar(120)), 0);
@@ -169,6 +250,45 @@ TEST(MosaicCanvas, GrowsAndKeepsTheOrigin) {
   EXPECT_EQ(img.at<std::uint8_t>(o), 100);
   EXPECT_FALSE(canvas.add(cv::Mat(10, 10, CV_32F), {0, 0}));
   EXPECT_FALSE(canvas.add(cv::Mat(300, 300, CV_8U), {0, 0}));
+}
+
+/// The canvas image reduced the plain way: INTER_AREA over the whole blocks of image().
+cv::Mat reduced_image(const MosaicCanvas& canvas, int factor) {
+  const cv::Mat full = canvas.image();
+  const cv::Mat blocks = full(cv::Rect(0, 0, full.cols / factor * factor, full.rows / factor * factor));
+  if (factor == 1) return blocks.clone();
+  cv::Mat out;
+  cv::resize(blocks, out, cv::Size(blocks.cols / factor, blocks.rows / factor), 0.0, 0.0, cv::INTER_AREA);
+  return out;
+}
+
+// The kept preview, updated where frames landed, equals the whole image reduced afresh: along
+// a path that grows the canvas (every block moves) and then stays inside it (only the blocks
+// touched are recomputed), unreduced and reduced.
+TEST(MosaicCanvas, ThePreviewKeptUpToDateEqualsTheImageReducedAfresh) {
+  for (const int max_px : {4096, 400}) {
+    MosaicCanvas canvas;
+    int factor = 0;
+    EXPECT_TRUE(canvas.preview(max_px, &factor).empty());
+    cv::Mat frame(300, 300, CV_32F);
+    for (int i = 0; i < 40; ++i) {
+      cv::randu(frame, 20.0, 220.0);
+      const cv::Point2d position(37.3 * (i % 10) - 90.0, 51.7 * (i / 10) + 0.4 * i);
+      ASSERT_TRUE(canvas.add(frame, position));
+      if (i % 3 != 0) continue;  // several frames between two previews, as at 5 Hz
+      const cv::Mat& preview = canvas.preview(max_px, &factor);
+      const cv::Mat expected = reduced_image(canvas, factor);
+      ASSERT_EQ(preview.size(), expected.size()) << "frame " << i;
+      EXPECT_EQ(cv::countNonZero(preview != expected), 0) << "frame " << i << ", factor " << factor;
+    }
+    if (max_px == 400) {
+      EXPECT_GE(factor, 2) << "canvas " << canvas.size();
+    } else {
+      EXPECT_EQ(factor, 1) << "canvas " << canvas.size();
+    }
+    canvas.clear();
+    EXPECT_TRUE(canvas.preview(max_px, &factor).empty());
+  }
 }
 
 TEST(MosaicCanvas, FeatheringBlendsInsteadOfOverwriting) {

@@ -51,6 +51,9 @@ void MosaicCanvas::clear() {
   weight_.release();
   origin_px_ = cv::Point2d();
   frames_ = 0;
+  preview_.release();
+  preview_factor_ = 0;
+  dirty_ = cv::Rect();
 }
 
 bool MosaicCanvas::add(const cv::Mat& frame, cv::Point2d position_px) {
@@ -71,6 +74,7 @@ bool MosaicCanvas::add(const cv::Mat& frame, cv::Point2d position_px) {
   const double top = box_top();
   const cv::Point whole(static_cast<int>(std::floor(left)), static_cast<int>(std::floor(top)));
   blend(frame, whole, static_cast<float>(left - whole.x), static_cast<float>(top - whole.y));
+  dirty_ |= cv::Rect(whole, cv::Size(mask_.cols + 1, mask_.rows + 1));  // + the bilinear column and row
   ++frames_;
   return true;
 }
@@ -123,6 +127,7 @@ void MosaicCanvas::ensure_contains(const cv::Rect& roi) {
   sum_ = sum;
   weight_ = weight;
   origin_px_ += cv::Point2d(grow_left, grow_top);
+  preview_factor_ = 0;  // every block moved
 }
 
 cv::Mat MosaicCanvas::image() const {
@@ -135,6 +140,48 @@ cv::Mat MosaicCanvas::image() const {
   mean.convertTo(out, CV_8U);
   out.setTo(0, weight_ <= 1e-3);
   return out;
+}
+
+const cv::Mat& MosaicCanvas::preview(int max_px, int* factor) {
+  const int longest = std::max(weight_.cols, weight_.rows);
+  const int f = std::max(1, (longest + max_px - 1) / std::max(1, max_px));
+  *factor = f;
+  if (sum_.empty()) {
+    preview_.release();
+    return preview_;
+  }
+  const cv::Rect blocks(0, 0, weight_.cols / f * f, weight_.rows / f * f);
+  if (f != preview_factor_) {
+    preview_.create(blocks.height / f, blocks.width / f, CV_8UC1);
+    render_preview(blocks, f);
+  } else if (!dirty_.empty()) {
+    // Out to whole blocks, so each block is averaged over all of its pixels as before.
+    const cv::Point tl(dirty_.x / f * f, dirty_.y / f * f);
+    const cv::Point br((dirty_.br().x + f - 1) / f * f, (dirty_.br().y + f - 1) / f * f);
+    const cv::Rect touched = cv::Rect(tl, br) & blocks;
+    if (!touched.empty()) render_preview(touched, f);
+  }
+  preview_factor_ = f;
+  dirty_ = cv::Rect();
+  return preview_;
+}
+
+void MosaicCanvas::render_preview(const cv::Rect& canvas_rect, int factor) {
+  const cv::Mat weight = weight_(canvas_rect);
+  cv::Mat mean;
+  cv::divide(sum_(canvas_rect), cv::max(weight, 1e-6), mean);
+  cv::Mat full;
+  mean.convertTo(full, CV_8U);
+  full.setTo(0, weight <= 1e-3);
+  const cv::Rect target(canvas_rect.x / factor, canvas_rect.y / factor, canvas_rect.width / factor,
+                        canvas_rect.height / factor);
+  if (factor == 1) {
+    full.copyTo(preview_(target));
+    return;
+  }
+  cv::Mat reduced;
+  cv::resize(full, reduced, target.size(), 0.0, 0.0, cv::INTER_AREA);
+  reduced.copyTo(preview_(target));
 }
 
 cv::Mat MosaicCanvas::coverage() const {

@@ -54,6 +54,9 @@ void Mosaicker::reset() {
   position_px_ = velocity_px_ = cv::Point2d();
   lost_ = false;
   lost_prediction_px_.reset();
+  expected_px_.reset();
+  estimate_missing_ = false;
+  last_stamp_ns_.reset();
   drift_applied_ = false;
   tracked_frames_ = 0;
   frame_index_ = 0;
@@ -92,6 +95,16 @@ MosaicStep Mosaicker::process(const cv::Mat& frame, std::int64_t stamp_ns) {
   step.frame_index = frame_index_++;
   step.x_px = position_px_.x;
   step.y_px = position_px_.y;
+  if (last_stamp_ns_ && stamp_ns - *last_stamp_ns_ > options_.max_frame_gap_ns) lost_ = true;
+  last_stamp_ns_ = stamp_ns;
+  step = process_frame(frame, std::move(step));
+  expected_px_.reset();
+  lost_prediction_px_.reset();
+  estimate_missing_ = false;
+  return step;
+}
+
+MosaicStep Mosaicker::process_frame(const cv::Mat& frame, MosaicStep step) {
   if (const core::Status s = check_input(frame); !s) {
     return reject(step, MosaicStatus::kBadInput, s.message());
   }
@@ -116,6 +129,7 @@ MosaicStep Mosaicker::start(MosaicStep step) {
   position_px_ = velocity_px_ = cv::Point2d();
   tracked_frames_ = 0;
   lost_ = false;
+  expected_px_.reset();  // the first frame defines the mosaic's origin
   accept(step, cv::Point2d());
   step.status = MosaicStatus::kFirstFrame;
   return step;
@@ -159,6 +173,11 @@ bool Mosaicker::register_frame(MosaicStep& step) {
   // The outside estimate says the probe left the held position's search: a match there would
   // be a false one.
   if (lost_ && lost_prediction_px_) return register_at_prediction(step);
+  if (lost_ && estimate_missing_) {
+    step = reject(step, MosaicStatus::kLowConfidence,
+                  "after a gap, without the outside estimate that would check it: position held");
+    return false;
+  }
   const cv::Point2d predicted = position_px_ + (lost_ ? cv::Point2d() : velocity_px_);
   int ref = sticky_reference(predicted);
   if (ref < 0) {
@@ -181,14 +200,14 @@ bool Mosaicker::register_frame(MosaicStep& step) {
     m = registrar_.match(current_, reference.frame, expected,
                          lost_ ? options_.lost_search_px : -1);
   }
-  if (!registrar_.confident(m)) {
+  if (!registrar_.confident(m) || (lost_ && !confident_after_gap(m))) {
     if (lost_ && options_.drift_correction) {
       const DriftObservation found =
           drift_.relocalise(registrar_, current_, position_px_, options_.lost_search_px);
       if (found.matched) {
         step.ncc = found.ncc;
         accept(step, found.position_px);
-        step.status = MosaicStatus::kRelocalised;
+        if (step.status == MosaicStatus::kOk) step.status = MosaicStatus::kRelocalised;
         return true;
       }
     }
@@ -208,6 +227,10 @@ bool Mosaicker::register_frame(MosaicStep& step) {
   return true;
 }
 
+bool Mosaicker::confident_after_gap(const PairMatch& m) const {
+  return registrar_.confident(m) && m.ncc >= options_.lost_min_ncc;
+}
+
 // Around the outside estimate, against the recent frames near it, then the keyframes; else
 // placed there. A gap the probe crossed more than a field
 // of view in leaves nothing near the held position to register against.
@@ -218,7 +241,7 @@ bool Mosaicker::register_at_prediction(MosaicStep& step) {
     const HistoryEntry& reference = history_[static_cast<std::size_t>(ref)];
     const PairMatch m =
         registrar_.match(current_, reference.frame, predicted - reference.position_px, options_.lost_search_px);
-    if (registrar_.confident(m)) {
+    if (confident_after_gap(m)) {
       reference_slot_ = ref;
       step.ncc = m.ncc;
       accept(step, reference.position_px + m.offset_px);
@@ -230,7 +253,7 @@ bool Mosaicker::register_at_prediction(MosaicStep& step) {
     if (found.matched) {
       step.ncc = found.ncc;
       accept(step, found.position_px);
-      step.status = MosaicStatus::kRelocalised;
+      if (step.status == MosaicStatus::kOk) step.status = MosaicStatus::kRelocalised;
       return true;
     }
   }
@@ -258,11 +281,15 @@ cv::Point2d Mosaicker::close_loop(MosaicStep& step, cv::Point2d position_px) {
 }
 
 void Mosaicker::accept(MosaicStep& step, cv::Point2d position_px) {
+  const bool overruled = expected_px_ && norm(position_px - *expected_px_) > expected_gate_px_;
+  const double disagreement_px = overruled ? norm(position_px - *expected_px_) : 0.0;
+  if (overruled) position_px = *expected_px_;
+  const bool restart = lost_ || overruled;  // no motion to predict from
   // The increment is what registration measured; a loop closure moves the position only.
   const cv::Point2d increment = position_px - position_px_;
   const cv::Point2d position = position_px + close_loop(step, position_px);
-  velocity_px_ = lost_ ? cv::Point2d() : increment;
-  tracked_frames_ = lost_ ? 1 : tracked_frames_ + 1;
+  velocity_px_ = restart ? cv::Point2d() : increment;
+  tracked_frames_ = restart ? 1 : tracked_frames_ + 1;
   position_px_ = position;
   canvas_.add(core_removed_, position);
   lost_ = false;
@@ -276,6 +303,12 @@ void Mosaicker::accept(MosaicStep& step, cv::Point2d position_px) {
   step.y_px = position.y;
   step.drift_corrected = drift_applied_;
   remember(position);
+  if (overruled) {
+    step.status = MosaicStatus::kPlaced;
+    step.ncc = 0.0;
+    step.message = "placed at the outside estimate: registration put it " + std::to_string(disagreement_px) +
+                   " px away, beyond the estimate's gate";
+  }
 }
 
 void Mosaicker::remember(cv::Point2d position_px) {

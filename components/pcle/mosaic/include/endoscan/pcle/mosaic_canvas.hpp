@@ -38,6 +38,13 @@ class MosaicCanvas {
   void clear();
 
   cv::Mat image() const;           ///< CV_8UC1, 0 where nothing was seen
+  /// image() reduced by the smallest integer factor that makes neither side exceed max_px
+  /// (INTER_AREA over factor x factor blocks; a partial block at the right or bottom edge is
+  /// dropped), kept between calls: only the blocks that frames touched since the last call
+  /// are recomputed, the whole only when the canvas grew or the factor changed. image() of a
+  /// 2 mm scan is 10-20 Mpx, about a second per call on a busy core; at the mosaic's 5 Hz that
+  /// starved the frames' registration. Sets *factor; empty before the first frame.
+  const cv::Mat& preview(int max_px, int* factor);
   cv::Mat coverage() const;        ///< CV_8UC1, 255 where some frame contributed
   cv::Point2d origin_px() const { return origin_px_; }  ///< first frame's centre in image()
   cv::Size size() const { return weight_.size(); }
@@ -49,6 +56,7 @@ class MosaicCanvas {
   void build_mask();
   void ensure_contains(const cv::Rect& roi);  ///< roi in canvas pixels
   void blend(const cv::Mat& frame, cv::Point whole, float fx, float fy);
+  void render_preview(const cv::Rect& canvas_rect, int factor);  ///< rect: whole blocks
 
   MosaicCanvasOptions options_;
   cv::Mat mask_;
@@ -57,6 +65,9 @@ class MosaicCanvas {
   std::vector<std::pair<int, int>> spans_;  ///< per mask row: [first, last) non-zero column
   cv::Point2d origin_px_;
   int frames_ = 0;
+  cv::Mat preview_;
+  int preview_factor_ = 0;  ///< 0: preview_ must be rendered whole
+  cv::Rect dirty_;          ///< canvas pixels blended since the last preview()
 };
 
 }  // namespace endoscan::pcle

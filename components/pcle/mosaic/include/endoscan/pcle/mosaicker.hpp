@@ -57,6 +57,14 @@ struct MosaickerOptions {
   double fov_um = 240.0;        ///< field of view across the frame width
   double max_shift_px = 40.0;   ///< larger change from the predicted motion: kJump
   int lost_search_px = 60;      ///< search radius for the first frame after a lost one
+  /// The first frame after a lost one needs this NCC (registrar.min_ncc for the others): across
+  /// a gap the constant-velocity check is gone, and on sparse structure (a grid's lines) weak
+  /// peaks are mostly false matches, which would misplace everything registered after them.
+  double lost_min_ncc = 0.7;
+  /// A frame stamped this much after the previous one comes after a gap (frames dropped on the
+  /// way, or a stalled consumer): the probe moved an unknown amount, so it is searched and
+  /// accepted as after a lost frame. 4 frame periods at 80 Hz.
+  std::int64_t max_frame_gap_ns = 50'000'000;
   /// Frames are registered against a reference frame kept while it stays between
   /// reference_min_px and reference_max_px from the predicted position; then the recent frame
   /// nearest reference_target_px (and at least reference_min_px away) becomes the reference.
@@ -94,12 +102,28 @@ class Mosaicker {
 
   MosaicStep process(const cv::Mat& frame, std::int64_t stamp_ns);
   void reset();  ///< a new region: empty canvas, position 0, keyframes dropped
-  /// Where the next frame lies, mosaic px, by an outside estimate; used only while lost().
+  /// Where the next frame lies, mosaic px, by an outside estimate; used only if that frame
+  /// comes after a lost one (or after a gap in the stamps), for the next process() call only.
   void predict_lost_position(cv::Point2d position_px) { lost_prediction_px_ = position_px; }
+  /// An outside estimate of where the next frame lies, trusted to within gate_px: a frame that
+  /// registration puts farther away is placed at the estimate instead (kPlaced), and tracking
+  /// goes on from there. For the next process() call only. It catches what registration cannot
+  /// see for itself: a slide along a lone straight edge (the aperture problem) or a match to
+  /// the wrong period of a regular pattern.
+  void expect_near(cv::Point2d position_px, double gate_px) {
+    expected_px_ = position_px;
+    expected_gate_px_ = gate_px;
+  }
+  /// The outside estimate exists but is late (its source fell behind): if the next frame comes
+  /// after a lost one or a gap in the stamps, it is rejected rather than registered unchecked.
+  /// For the next process() call only.
+  void estimate_missing() { estimate_missing_ = true; }
   bool lost() const { return lost_; }
 
   const MosaicCanvas& canvas() const { return canvas_; }
   cv::Mat canvas_image() const { return canvas_.image(); }
+  /// MosaicCanvas::preview(): the canvas reduced to at most max_px per side, kept up to date.
+  const cv::Mat& canvas_preview(int max_px, int* factor) { return canvas_.preview(max_px, factor); }
   cv::Point2d canvas_origin_px() const { return canvas_.origin_px(); }
   double um_per_px() const { return options_.fov_um / options_.frame_width_px; }
   cv::Point2d position_px() const { return position_px_; }
@@ -112,6 +136,8 @@ class Mosaicker {
   MosaicStep start(MosaicStep step);
   bool register_frame(MosaicStep& step);
   bool register_at_prediction(MosaicStep& step);
+  bool confident_after_gap(const PairMatch& m) const;
+  MosaicStep process_frame(const cv::Mat& frame, MosaicStep step);
   void accept(MosaicStep& step, cv::Point2d position_px);
   cv::Point2d close_loop(MosaicStep& step, cv::Point2d position_px);
   int choose_reference(cv::Point2d predicted_px) const;
@@ -138,7 +164,11 @@ class Mosaicker {
   cv::Point2d position_px_;    ///< last valid position
   cv::Point2d velocity_px_;    ///< last incremental shift, for the prediction
   bool lost_ = false;
-  std::optional<cv::Point2d> lost_prediction_px_;  ///< predict_lost_position(), until a frame is accepted
+  std::optional<cv::Point2d> lost_prediction_px_;  ///< predict_lost_position(), for one process() call
+  std::optional<std::int64_t> last_stamp_ns_;      ///< the previous frame's, for max_frame_gap_ns
+  std::optional<cv::Point2d> expected_px_;         ///< expect_near(), for one process() call
+  double expected_gate_px_ = 0.0;
+  bool estimate_missing_ = false;                  ///< estimate_missing(), for one process() call
   bool drift_applied_ = false;  ///< some loop closure has moved this region's positions
   int tracked_frames_ = 0;     ///< valid frames in a row: the prediction is good from 2 on
   std::int64_t frame_index_ = 0;

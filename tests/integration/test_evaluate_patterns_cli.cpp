@@ -1,0 +1,58 @@
+// `endoscan evaluate patterns` from the command line: the whole system (sim, tracker, filter,
+// planner, servo, executive, mosaicker as processes) scans one spiral and one raster region of
+// the kidney phantom, and each must meet the coverage target: 99 % of the region under
+// the true tip's field of view, no gap left. The JSON has the pattern comparison's keys.
+#include "child_process.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+using endoscan::test::ChildProcess;
+
+/// Runs `endoscan evaluate patterns <args>` writing JSON; returns the exit code, the JSON in `json`.
+int evaluate_patterns(std::vector<std::string> args, nlohmann::json* json, std::string* output) {
+  const std::string json_path = "/tmp/endoscan_eval_patterns_" + std::to_string(getpid()) + ".json";
+  std::filesystem::remove(json_path);
+  args.insert(args.begin(), {ENDOSCAN_EXE, "evaluate", "patterns"});
+  args.insert(args.end(), {"--json", json_path});
+  ChildProcess run(args);
+  const int code = run.wait(360.0);  // about 140 s in a release build on 2 cores
+  *output = run.output();
+  if (code == 0 && std::filesystem::exists(json_path)) {
+    std::ifstream in(json_path);
+    *json = nlohmann::json::parse(in);
+  }
+  std::filesystem::remove(json_path);
+  return code;
+}
+
+// Measured (2026-12-13, 2 cores): 100.00 % and no gap for both patterns in five runs.
+TEST(EvaluatePatternsCli, BothPatternsCoverTheRegionWithoutGaps) {
+  nlohmann::json results;
+  std::string output;
+  ASSERT_EQ(evaluate_patterns({}, &results, &output), 0) << output;
+  ASSERT_EQ(results.at("patterns").size(), 2u) << results.dump(2);
+  for (const nlohmann::json& pattern : results.at("patterns")) {
+    const std::string name = pattern.at("pattern").get<std::string>();
+    SCOPED_TRACE(name + ": " + pattern.dump());
+    EXPECT_EQ(pattern.at("final_state").get<std::string>(), "DONE");
+    EXPECT_GE(pattern.at("coverage_percent").get<double>(), 99.0);
+    EXPECT_EQ(pattern.at("gap_count").get<int>(), 0);
+    EXPECT_GT(pattern.at("contact_samples").get<int>(), 1000) << "the probe scanned in contact";
+    EXPECT_GT(pattern.at("local_time_s").get<double>(), 5.0);
+  }
+  EXPECT_EQ(results.at("patterns").at(0).at("pattern").get<std::string>(), "spiral");
+  EXPECT_EQ(results.at("patterns").at(1).at("pattern").get<std::string>(), "raster");
+  EXPECT_GT(results.at("patterns").at(1).at("reversals").get<int>(), 5) << "a raster turns at every row";
+}
+
+}  // namespace
