@@ -10,8 +10,10 @@ mosaicker:
     max_shift_px: 40.0          # farther from the predicted motion: a jump, rejected
     lost_search_px: 60          # search radius for the first frame after an unusable one
     lost_min_ncc: 0.7           # ... and the NCC it needs (weaker peaks after a gap are mostly false)
-    camera_offset_frames: 100   # registered frames the mosaic-minus-camera offset averages over
+    camera_offset_frames: 2000  # registered frames the mosaic-minus-camera offset averages over (25 s at 80 Hz)
     camera_gate_um: 100.0       # a frame registered farther from the camera's track (+ offset) is placed on it
+    max_frame_gap_ms: 50.0      # a frame this much after the previous one counts as after a lost one
+    edge_coherence: 1.5         # above 1: off; 0.6: a frame that one-dimensional is a lone edge, registered across it only
     min_ncc: 0.5                # lower NCC peak: low confidence, rejected
     search_px: 24               # search radius around the prediction (80 Hz, up to ~3 mm/s)
     dark_mean_dn: 12.0          # darker frames are out of contact

@@ -9,6 +9,7 @@
 
 #include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -44,6 +45,10 @@ TEST(EvaluatePatternsCli, BothPatternsCoverTheRegionWithoutGaps) {
   for (const nlohmann::json& pattern : results.at("patterns")) {
     const std::string name = pattern.at("pattern").get<std::string>();
     SCOPED_TRACE(name + ": " + pattern.dump());
+    std::printf("[patterns] %s: %s, coverage %.2f %%, %d gaps, local %.1f s, revisits %.1f s\n", name.c_str(),
+                pattern.at("final_state").get<std::string>().c_str(), pattern.at("coverage_percent").get<double>(),
+                pattern.at("gap_count").get<int>(), pattern.at("local_time_s").get<double>(),
+                pattern.at("revisit_time_s").get<double>());
     EXPECT_EQ(pattern.at("final_state").get<std::string>(), "DONE");
     EXPECT_GE(pattern.at("coverage_percent").get<double>(), 99.0);
     EXPECT_EQ(pattern.at("gap_count").get<int>(), 0);

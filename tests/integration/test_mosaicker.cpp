@@ -428,6 +428,63 @@ TEST_F(MosaickerComponent, TheCameraCarriesThePositionAcrossAContactGap) {
       << "at (" << after->x_um() << ", " << after->y_um() << ") um, truth (" << truth_um.x << ", " << truth_um.y << ")";
 }
 
+// The camera's track checks registration: once the camera sees the frames 200 um from where
+// they register, beyond camera_gate_um of its track plus the offset the earlier frames
+// showed, a frame is placed on that track and tracking goes on from there. Without the gate
+// the mosaic would stay 200 um from the camera.
+TEST_F(MosaickerComponent, AFrameFarFromTheCamerasTrackIsPlacedOnIt) {
+  start_mosaicker({{"camera_gate_um", "100"}});
+  const Eigen::Vector3d origin_m(0.002, -0.001, 0.07);
+  constexpr double kCameraJumpUm = 200.0;
+  constexpr int kJumpFrame = 30;
+  constexpr int kFrames = 70;
+  auto send_pose = [&](int k) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    const cv::Point2d d_um = (point(k) - point(0)) * kUmPerPx + cv::Point2d(k >= kJumpFrame ? kCameraJumpUm : 0.0, 0.0);
+    T.translation() = origin_m + Eigen::Vector3d(d_um.x, d_um.y, 0.0) * 1e-6;
+    pose_pub_->publish(endoscan::geometry::to_pose_stamped(T, stamp_of(k), "camera"));
+    std::this_thread::sleep_for(std::chrono::milliseconds(3));  // best effort: no bursts
+  };
+  for (int first = 0; first < kFrames; first += 10) {  // each frame's poses before it
+    for (int k = first; k < first + 10; ++k) send_pose(k);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    send_path(first, 10, first);
+    ASSERT_TRUE(wait_for_shifts(first + 10));
+  }
+  std::optional<int> first_placed;
+  for (int k = 0; k < kFrames; ++k) {
+    const std::optional<MosaicShift> shift = inbox_.shift(stamp_of(k));
+    ASSERT_TRUE(shift && shift->valid()) << "frame " << k;
+    if (shift->ncc() == 0.0 && k > 0 && !first_placed) first_placed = k;
+  }
+  ASSERT_TRUE(first_placed) << "no frame was placed on the camera's track";
+  EXPECT_GE(*first_placed, kJumpFrame);
+  const MosaicShift last = *inbox_.shift(stamp_of(kFrames - 1));
+  const MosaicShift placed = *inbox_.shift(stamp_of(*first_placed));
+  const double truth_x_um = (point(kFrames - 1).x - point(0).x) * kUmPerPx;
+  EXPECT_GT(last.x_um() - truth_x_um, kCameraJumpUm - 100.0) << "within the gate of the camera's track";
+  const cv::Point2d moved_um = (point(kFrames - 1) - point(*first_placed)) * kUmPerPx;
+  EXPECT_NEAR(last.y_um() - placed.y_um(), moved_um.y, 5.0) << "tracked on from the placed frame";
+}
+
+TEST_F(MosaickerComponent, BadParametersAreRefusedNamingTheKey) {
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"lost_min_ncc", "1.5"},   {"camera_offset_frames", "0"}, {"camera_gate_um", "1"},
+      {"max_frame_gap_ms", "0"}, {"edge_coherence", "-1"},      {"lost_search_px", "1000"},
+  };
+  for (const auto& [key, value] : bad) {
+    endoscan::core::Params params("mosaicker", {});
+    params.set(key, value, "test");
+    endoscan::core::Node node(*context_, "mosaicker", params);
+    try {
+      endoscan::pcle::MosaickerComponent component(node, node.params());
+      ADD_FAILURE() << key << ": " << value << " was accepted";
+    } catch (const endoscan::core::ParameterError& e) {
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST_F(MosaickerComponent, OriginPoseIsTheCameraPoseAtTheRegionsFirstFrame) {
   start_mosaicker({{"image_rotation_deg", "90"}});
   Eigen::Isometry3d T_camera_tip = Eigen::Isometry3d::Identity();

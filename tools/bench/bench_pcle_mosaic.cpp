@@ -143,6 +143,49 @@ void BM_Blend(benchmark::State& state) {
 }
 BENCHMARK(BM_Blend)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
+/// A canvas the size of a 2 mm raster's (about 3000 x 3000 px at 0.8 um/px, grown to ~4600 px).
+MosaicCanvas& large_canvas() {
+  static MosaicCanvas canvas = [] {
+    MosaicCanvas c;
+    cv::Mat f;
+    frames()[0].convertTo(f, CV_32F);
+    for (int row = 0; row < 20; ++row) {
+      for (int col = 0; col < 20; ++col) c.add(f, {150.0 * col, 150.0 * row});
+    }
+    return c;
+  }();
+  return canvas;
+}
+
+// /mosaic/image per tick (5 Hz, 16 new frames at 80 Hz): arg 0 the whole canvas averaged and
+// reduced afresh (image() + INTER_AREA, as before), arg 1 the kept preview, updated where the
+// 16 frames landed.
+void BM_MosaicImageTick(benchmark::State& state) {
+  cv::setNumThreads(1);
+  MosaicCanvas& canvas = large_canvas();
+  cv::Mat f;
+  frames()[0].convertTo(f, CV_32F);
+  constexpr int kMaxPx = 2048;
+  int factor = 0;
+  canvas.preview(kMaxPx, &factor);
+  int i = 0;
+  for (auto _ : state) {
+    for (int k = 0; k < 16; ++k, ++i) canvas.add(f, {1000.0 + 2.0 * (i % 500), 1400.0});
+    if (state.range(0) == 1) {
+      benchmark::DoNotOptimize(canvas.preview(kMaxPx, &factor).data);
+      continue;
+    }
+    const cv::Mat full = canvas.image();
+    cv::Mat out;
+    cv::resize(full(cv::Rect(0, 0, full.cols / factor * factor, full.rows / factor * factor)), out,
+               cv::Size(full.cols / factor, full.rows / factor), 0.0, 0.0, cv::INTER_AREA);
+    benchmark::DoNotOptimize(out.data);
+  }
+  state.counters["canvas_mpx"] = 1e-6 * canvas.size().area();
+}
+BENCHMARK(BM_MosaicImageTick)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+
 // PyFibreBundle-like: no core removal, integer peak, central half template vs full frame.
 void BM_NaiveMatchTemplate(benchmark::State& state) {
   cv::setNumThreads(1);

@@ -145,6 +145,14 @@ MosaickerOptions MosaickerComponent::declare_options(const core::Params& params)
                                   "NCC the first frame after an unusable one needs to register (else it is placed "
                                   "by the camera's track, or rejected)",
                                   core::Range{0.0, 1.0});
+  o.max_frame_gap_ns = static_cast<std::int64_t>(
+      1e6 * params.declare("max_frame_gap_ms", 1e-6 * static_cast<double>(o.max_frame_gap_ns),
+                           "A frame stamped this much after the previous one is taken as after a lost one, ms",
+                           core::Range{1.0, 10000.0}));
+  o.registrar.edge_coherence = params.declare("edge_coherence", o.registrar.edge_coherence,
+                                              "Structure-tensor coherence from which a frame shows a lone edge, "
+                                              "registered across it only (above 1: off)",
+                                              core::Range{0.0, 2.0});
   o.registrar.min_ncc = params.declare("min_ncc", o.registrar.min_ncc,
                                        "A lower NCC peak is low confidence (frame rejected)", core::Range{0.0, 1.0});
   o.registrar.search_px = params.declare("search_px", o.registrar.search_px,
@@ -227,7 +235,7 @@ void MosaickerComponent::predict_across_gap(std::int64_t stamp_ns) {
   const cv::Point2d held_px = mosaicker_.position_px();
   if (std::hypot(predicted_px->x - held_px.x, predicted_px->y - held_px.y) < mosaicker_.options().lost_search_px) return;
   mosaicker_.predict_lost_position(*predicted_px);
-  ++period_.predicted;
+  if (mosaicker_.lost()) ++period_.predicted;  // a stamp gap makes the frame lost too, uncounted
 }
 
 void MosaickerComponent::warn_bad_input(const std::string& why) {

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
+#include <optional>
 
 namespace endoscan::pcle {
 namespace {
@@ -196,6 +197,66 @@ TEST(MosaickerBadInput, AFrameAfterAGapInTheStampsIsTreatedAsAfterALostOne) {
   const MosaicStep late = m.process(noisy_frame_at({422.0, 400.0}, 6), after_gap_ns);
   EXPECT_FALSE(late.valid) << "ncc " << late.ncc;
   EXPECT_TRUE(m.lost());
+}
+
+/// A lone vertical line (a grid's, between its crossings) through x = 500 of a 1000 px plane,
+/// nothing else to register by.
+cv::Mat line_frame_at(cv::Point2d centre) {
+  static const cv::Mat plane = [] {
+    cv::Mat t(1000, 1000, CV_32F);
+    for (int x = 0; x < t.cols; ++x) {
+      const double u = (x - 500.0) / 6.0;
+      t.col(x).setTo(190.0 - 120.0 * std::exp(-0.5 * u * u));
+    }
+    return t;
+  }();
+  const cv::Matx23d m(1, 0, centre.x - 149.5, 0, 1, centre.y - 149.5);
+  cv::Mat f;
+  cv::warpAffine(plane, f, m, cv::Size(300, 300), cv::INTER_CUBIC | cv::WARP_INVERSE_MAP);
+  cv::Mat out;
+  f.convertTo(out, CV_8U);
+  return out;
+}
+
+TEST(FrameRegistrar, ALoneLineIsAnEdgeAndTissueIsNot) {
+  FrameRegistrarOptions options;
+  options.edge_coherence = 0.6;
+  FrameRegistrar reg(options);
+  CoreRemover core({CoreRemovalMethod::kGaussian});
+  cv::Mat removed;
+  PreparedFrame frame;
+  ASSERT_TRUE(core.apply(line_frame_at({520, 500}), removed, false).is_ok());
+  reg.prepare(removed, frame);
+  const std::optional<cv::Point2d> along = reg.edge_direction(frame);
+  ASSERT_TRUE(along);
+  EXPECT_NEAR(std::abs(along->y), 1.0, 1e-3) << "the line runs along y";
+  ASSERT_TRUE(core.apply(frame_at({500, 500}), removed, false).is_ok());
+  reg.prepare(removed, frame);
+  EXPECT_FALSE(reg.edge_direction(frame));
+  EXPECT_FALSE(FrameRegistrar().edge_direction(frame)) << "off by default";
+}
+
+// Sliding along a line the frames cannot show the motion along it: registration gives the
+// motion across the line, the outside estimate the motion along it (its error along a line
+// does not blur the line). Without an estimate the frames would stay where they began.
+TEST(MosaickerBadInput, AlongALoneLineTheOutsideEstimateGivesTheMotion) {
+  MosaickerOptions options;
+  options.registrar.edge_coherence = 0.6;
+  Mosaicker m(options);
+  const cv::Point2d start(520, 300);
+  const cv::Point2d step_px(0.5, 3.0);  // mostly along the line
+  const cv::Point2d estimate_error_px(1.5, 4.0);
+  MosaicStep last;
+  for (int i = 0; i < 60; ++i) {
+    const cv::Point2d truth = step_px * i;
+    if (i > 0) m.expect_near(truth + estimate_error_px, 40.0);
+    last = m.process(line_frame_at(start + truth), i);
+    ASSERT_TRUE(last.valid) << "frame " << i << ": " << last.message;
+    EXPECT_NE(last.status, MosaicStatus::kPlaced) << "frame " << i;
+  }
+  const cv::Point2d truth = step_px * 59;
+  EXPECT_NEAR(last.x_px, truth.x, 0.5) << "across the line: registration's";
+  EXPECT_NEAR(last.y_px, truth.y + estimate_error_px.y, 0.5) << "along the line: the estimate's";
 }
 
 TEST(MosaickerBadInput, FlatFrameIsLowTexture) {

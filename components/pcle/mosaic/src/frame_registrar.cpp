@@ -66,6 +66,25 @@ bool FrameRegistrar::is_textureless(const cv::Mat& core_removed) const {
   return sd[0] < options_.min_texture_dn;
 }
 
+// The structure tensor J = sum of g g^T over the window: one dominant eigenvalue is an edge,
+// whose direction (the eigenvector of the small one) registration cannot measure.
+std::optional<cv::Point2d> FrameRegistrar::edge_direction(const PreparedFrame& frame) const {
+  if (options_.edge_coherence > 1.0 || frame.full.empty()) return std::nullopt;
+  const int w = std::min({options_.edge_window_px, frame.full.cols, frame.full.rows});
+  const cv::Rect window((frame.full.cols - w) / 2, (frame.full.rows - w) / 2, w, w);
+  cv::Sobel(frame.full(window), gx_, CV_32F, 1, 0);
+  cv::Sobel(frame.full(window), gy_, CV_32F, 0, 1);
+  const double jxx = gx_.dot(gx_);
+  const double jyy = gy_.dot(gy_);
+  const double jxy = gx_.dot(gy_);
+  const double trace = jxx + jyy;
+  const double spread = std::sqrt((jxx - jyy) * (jxx - jyy) + 4.0 * jxy * jxy);
+  if (!(trace > 0.0) || spread < options_.edge_coherence * trace) return std::nullopt;
+  // The gradient's dominant direction is at angle theta; the edge runs across it.
+  const double theta = 0.5 * std::atan2(2.0 * jxy, jxx - jyy);
+  return cv::Point2d(-std::sin(theta), std::cos(theta));
+}
+
 bool FrameRegistrar::confident(const PairMatch& m) const {
   return m.found && m.ncc >= options_.min_ncc && m.sharpness >= options_.min_sharpness;
 }

@@ -118,6 +118,7 @@ MosaicStep Mosaicker::process_frame(const cv::Mat& frame, MosaicStep step) {
     return reject(step, MosaicStatus::kLowTexture, "no texture to register: position held");
   }
   registrar_.prepare(core_removed_, current_);
+  edge_direction_ = registrar_.edge_direction(current_);
   if (last_slot_ < 0) {
     return start(step);
   }
@@ -130,6 +131,7 @@ MosaicStep Mosaicker::start(MosaicStep step) {
   tracked_frames_ = 0;
   lost_ = false;
   expected_px_.reset();  // the first frame defines the mosaic's origin
+  edge_direction_.reset();
   accept(step, cv::Point2d());
   step.status = MosaicStatus::kFirstFrame;
   return step;
@@ -280,10 +282,25 @@ cv::Point2d Mosaicker::close_loop(MosaicStep& step, cv::Point2d position_px) {
   return obs.correction_px;
 }
 
+// On a lone edge registration measures the shift across it only; along it the frame takes
+// the outside estimate's position, or the constant-velocity motion while tracking.
+cv::Point2d Mosaicker::across_edge_only(cv::Point2d position_px) const {
+  if (!edge_direction_) return position_px;
+  std::optional<cv::Point2d> along_from;
+  if (expected_px_) {
+    along_from = expected_px_;
+  } else if (!lost_ && tracked_frames_ >= 2) {
+    along_from = position_px_ + velocity_px_;
+  }
+  if (!along_from) return position_px;
+  const cv::Point2d d = *edge_direction_;
+  return position_px - d * (position_px - *along_from).dot(d);
+}
+
 void Mosaicker::accept(MosaicStep& step, cv::Point2d position_px) {
   const bool overruled = expected_px_ && norm(position_px - *expected_px_) > expected_gate_px_;
   const double disagreement_px = overruled ? norm(position_px - *expected_px_) : 0.0;
-  if (overruled) position_px = *expected_px_;
+  position_px = overruled ? *expected_px_ : across_edge_only(position_px);
   const bool restart = lost_ || overruled;  // no motion to predict from
   // The increment is what registration measured; a loop closure moves the position only.
   const cv::Point2d increment = position_px - position_px_;

@@ -5,6 +5,8 @@
 
 #include <opencv2/core.hpp>
 
+#include <optional>
+
 #include <vector>
 
 namespace endoscan::pcle {
@@ -28,6 +30,14 @@ struct FrameRegistrarOptions {
   /// Largest |offset| between the two frame centres that still leaves the template inside
   /// both discs (the template is placed in the middle of the overlap).
   double max_offset_px = 130.0;
+  /// Coherence of the frame's structure tensor ((l1 - l2) / (l1 + l2) over the central
+  /// edge_window_px) from which it shows an edge rather than texture: a lone straight line,
+  /// along which the shift cannot be measured (the aperture problem). Rendered grid frames on
+  /// a line measure 0.56-0.81, between the lines 0.05-0.30; tissue 0.01-0.28. Above 1 (the
+  /// default): off, because the outside estimate that gives the motion along the edge overshoots
+  /// at a raster's row ends; 0.6 to try it.
+  double edge_coherence = 1.5;
+  int edge_window_px = 200;
 };
 
 /// A frame ready for matching (CV_32F, locally normalised, mean ~100) and, optionally, its
@@ -92,6 +102,8 @@ class FrameRegistrar {
   bool confident(const PairMatch& m) const;
   bool is_dark(const cv::Mat& raw) const;            ///< mean of the raw frame below threshold
   bool is_textureless(const cv::Mat& core_removed) const;
+  /// The unit direction along the edge when the frame shows one (see edge_coherence), else none.
+  std::optional<cv::Point2d> edge_direction(const PreparedFrame& frame) const;
 
   const FrameRegistrarOptions& options() const { return options_; }
 

@@ -18,14 +18,15 @@ struct GapBridgeOptions {
   /// The line fit that gives the tip at a frame's stamp takes the poses up to fit_after_ns
   /// after the stamp (those that have arrived) and fit_span_ns back from the newest of them:
   /// the newest pose is older than the frame (the marker's latency, or a consumer that fell
-  /// behind), and a mean of past poses would lag the moving probe.
-  std::int64_t fit_span_ns = 200'000'000;
+  /// behind), and a mean of past poses would lag the moving probe. Short, because at a
+  /// raster's row ends the line through older poses overshoots the turn (by ~100 um at 0.2 s).
+  std::int64_t fit_span_ns = 120'000'000;
   std::int64_t fit_after_ns = 80'000'000;
   std::int64_t max_extrapolation_ns = 500'000'000;  ///< newest pose older than this: no estimate
   /// Registered frames the mosaic-minus-camera offset is averaged over. The camera's error
   /// in the image plane wanders slowly (tens of um over seconds, about 10 um over a gap):
   /// a short average follows it, a long one keeps separate pieces of the mosaic consistent.
-  int offset_frames = 100;
+  int offset_frames = 2000;
   std::size_t max_poses = 256;  ///< about 10 s of the marker's poses
 };
 

@@ -137,6 +137,7 @@ class Mosaicker {
   bool register_frame(MosaicStep& step);
   bool register_at_prediction(MosaicStep& step);
   bool confident_after_gap(const PairMatch& m) const;
+  cv::Point2d across_edge_only(cv::Point2d position_px) const;
   MosaicStep process_frame(const cv::Mat& frame, MosaicStep step);
   void accept(MosaicStep& step, cv::Point2d position_px);
   cv::Point2d close_loop(MosaicStep& step, cv::Point2d position_px);
@@ -169,6 +170,7 @@ class Mosaicker {
   std::optional<cv::Point2d> expected_px_;         ///< expect_near(), for one process() call
   double expected_gate_px_ = 0.0;
   bool estimate_missing_ = false;                  ///< estimate_missing(), for one process() call
+  std::optional<cv::Point2d> edge_direction_;      ///< the current frame's, when it shows a lone edge
   bool drift_applied_ = false;  ///< some loop closure has moved this region's positions
   int tracked_frames_ = 0;     ///< valid frames in a row: the prediction is good from 2 on
   std::int64_t frame_index_ = 0;
