@@ -24,7 +24,8 @@ int evaluate_patterns(std::vector<std::string> args, nlohmann::json* json, std::
   const std::string json_path = "/tmp/endoscan_eval_patterns_" + std::to_string(getpid()) + ".json";
   std::filesystem::remove(json_path);
   args.insert(args.begin(), {ENDOSCAN_EXE, "evaluate", "patterns"});
-  args.insert(args.end(), {"--json", json_path});
+  // The launch file of the main job, from the checkout (ctest runs elsewhere).
+  args.insert(args.end(), {"--launch", std::string(ENDOSCAN_SOURCE_DIR) + "/bringup/sim_one_box.yaml", "--json", json_path});
   ChildProcess run(args);
   const int code = run.wait(360.0);  // about 140 s in a release build on 2 cores
   *output = run.output();
