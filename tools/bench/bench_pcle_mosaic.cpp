@@ -169,7 +169,7 @@ void BM_MosaicImageTick(benchmark::State& state) {
   int factor = 0;
   canvas.preview(kMaxPx, &factor);
   int i = 0;
-  for (auto _ : state) {
+  while (state.KeepRunning()) {
     for (int k = 0; k < 16; ++k, ++i) canvas.add(f, {1000.0 + 2.0 * (i % 500), 1400.0});
     if (state.range(0) == 1) {
       benchmark::DoNotOptimize(canvas.preview(kMaxPx, &factor).data);

@@ -259,6 +259,24 @@ TEST(MosaickerBadInput, AlongALoneLineTheOutsideEstimateGivesTheMotion) {
   EXPECT_NEAR(last.y_px, truth.y + estimate_error_px.y, 0.5) << "along the line: the estimate's";
 }
 
+// The outside estimate's source fell behind (a stalled process): the frame after a gap waits
+// for it rather than registering unchecked; a frame in the middle of tracking goes on as usual.
+TEST(MosaickerBadInput, WithoutTheLateEstimateAFrameAfterAGapWaits) {
+  Mosaicker m;
+  for (int i = 0; i < 10; ++i) ASSERT_TRUE(m.process(frame_at({400.0 + 2.0 * i, 400.0}), i).valid);
+  m.estimate_missing();
+  EXPECT_TRUE(m.process(frame_at({420.0, 400.0}), 10).valid) << "not after a gap";
+  ASSERT_FALSE(m.process(cv::Mat::zeros(300, 300, CV_8UC1), 11).valid);
+  m.estimate_missing();
+  const MosaicStep waiting = m.process(frame_at({422.0, 400.0}), 12);
+  EXPECT_FALSE(waiting.valid);
+  EXPECT_EQ(waiting.status, MosaicStatus::kLowConfidence);
+  EXPECT_NE(waiting.message.find("outside estimate"), std::string::npos) << waiting.message;
+  const MosaicStep back = m.process(frame_at({424.0, 400.0}), 13);  // for one call only
+  ASSERT_TRUE(back.valid) << back.message;
+  EXPECT_NEAR(back.x_px, 24.0, 0.2);
+}
+
 TEST(MosaickerBadInput, FlatFrameIsLowTexture) {
   Mosaicker m;
   const MosaicStep flat = m.process(cv::Mat(300, 300, CV_8UC1, cv::Scalar(120)), 0);
@@ -334,7 +352,8 @@ TEST(MosaicCanvas, ThePreviewKeptUpToDateEqualsTheImageReducedAfresh) {
     cv::Mat frame(300, 300, CV_32F);
     for (int i = 0; i < 40; ++i) {
       cv::randu(frame, 20.0, 220.0);
-      const cv::Point2d position(37.3 * (i % 10) - 90.0, 51.7 * (i / 10) + 0.4 * i);
+      const int row = i / 10;  // 10 frames a row
+      const cv::Point2d position(37.3 * (i % 10) - 90.0, 51.7 * row + 0.4 * i);
       ASSERT_TRUE(canvas.add(frame, position));
       if (i % 3 != 0) continue;  // several frames between two previews, as at 5 Hz
       const cv::Mat& preview = canvas.preview(max_px, &factor);
