@@ -2,42 +2,28 @@
 // planner, servo, executive, mosaicker as processes) scans one spiral and one raster region of
 // the kidney phantom, and each must meet the coverage target: 99 % of the region under
 // the true tip's field of view, no gap left. The JSON has the pattern comparison's keys.
-#include "child_process.hpp"
+#include "evaluation_cli.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <unistd.h>
-
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <string>
 #include <vector>
 
 namespace {
 
-using endoscan::test::ChildProcess;
-
 /// Runs `endoscan evaluate patterns <args>` writing JSON; returns the exit code, the JSON in `json`.
 int evaluate_patterns(std::vector<std::string> args, nlohmann::json* json, std::string* output) {
-  const std::string json_path = "/tmp/endoscan_eval_patterns_" + std::to_string(getpid()) + ".json";
-  std::filesystem::remove(json_path);
   args.insert(args.begin(), {ENDOSCAN_EXE, "evaluate", "patterns"});
   // The launch file of the main job, from the checkout (ctest runs elsewhere).
-  args.insert(args.end(), {"--launch", std::string(ENDOSCAN_SOURCE_DIR) + "/bringup/sim_one_box.yaml", "--json", json_path});
-  ChildProcess run(args);
-  const int code = run.wait(360.0);  // about 140 s in a release build on 2 cores
-  *output = run.output();
-  if (code == 0 && std::filesystem::exists(json_path)) {
-    std::ifstream in(json_path);
-    *json = nlohmann::json::parse(in);
-  }
-  std::filesystem::remove(json_path);
-  return code;
+  args.insert(args.end(), {"--launch", std::string(ENDOSCAN_SOURCE_DIR) + "/bringup/sim_one_box.yaml"});
+  // About 140 s in a release build on 2 cores.
+  return endoscan::test::run_with_json(args, "eval_patterns", 360.0, json, output);
 }
 
-// Measured (2026-12-13, 2 cores): 100.00 % and no gap for both patterns in five runs.
+// Measured (2026-12-13, 2 cores): 100.00 % and no gap for both patterns in each run printed
+// (three before the camera-anchored mosaicker, two after).
 TEST(EvaluatePatternsCli, BothPatternsCoverTheRegionWithoutGaps) {
   nlohmann::json results;
   std::string output;

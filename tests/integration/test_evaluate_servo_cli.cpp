@@ -1,39 +1,23 @@
 // `endoscan evaluate servo` from the command line on one short trial: the JSON has Table II's
 // keys, visual servoing keeps the true tip within the target (0.10 mm, 0.6 deg) while
 // kinematics alone errs several times more on the same trajectory, and bad options are refused.
-#include "child_process.hpp"
+#include "evaluation_cli.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <unistd.h>
-
-#include <filesystem>
-#include <fstream>
 #include <string>
 #include <vector>
 
 namespace {
 
-using endoscan::test::ChildProcess;
-
 const std::string kScenario = std::string(ENDOSCAN_SOURCE_DIR) + "/config/sim/kidney_phantom.yaml";
 
 /// Runs `endoscan evaluate servo <args>` writing JSON; returns the exit code, the JSON in `json`.
 int evaluate_servo(std::vector<std::string> args, nlohmann::json* json, std::string* output) {
-  const std::string json_path = "/tmp/endoscan_eval_servo_" + std::to_string(getpid()) + ".json";
-  std::filesystem::remove(json_path);
   args.insert(args.begin(), {ENDOSCAN_EXE, "evaluate", "servo"});
-  args.insert(args.end(), {"--json", json_path});
-  ChildProcess run(args);
-  const int code = run.wait(300.0);  // 13 s in a release build, about 6 times that under ASan
-  *output = run.output();
-  if (code == 0 && std::filesystem::exists(json_path)) {
-    std::ifstream in(json_path);
-    *json = nlohmann::json::parse(in);
-  }
-  std::filesystem::remove(json_path);
-  return code;
+  // 13 s in a release build, about 6 times that under ASan.
+  return endoscan::test::run_with_json(args, "eval_servo", 300.0, json, output);
 }
 
 void expect_stats_keys(const nlohmann::json& stats, const std::string& name) {

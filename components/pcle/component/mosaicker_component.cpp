@@ -205,13 +205,13 @@ void MosaickerComponent::on_image(const sensor_msgs::msg::Image& msg) {
   const core::Status converted = image_msg_to_mono8(msg, &mono8_, &frame);
   if (const std::optional<cv::Point2d> expected_px = bridge_.predict(stamp_ns)) {
     mosaicker_.expect_near(*expected_px, camera_gate_um_ / mosaicker_.um_per_px());
+    predict_across_gap(*expected_px);  // used if this frame comes after a lost one or a gap in the stamps
   } else if (bridge_.has_origin()) {
     // The camera's poses stopped coming or fell behind (a stalled process): a frame after a gap
     // waits for them rather than registering unchecked, which on sparse structure goes astray.
     mosaicker_.estimate_missing();
     ++period_.unchecked;
   }
-  predict_across_gap(stamp_ns);  // used if this frame comes after a lost one or a gap in the stamps
   // A bad message still goes through process() (empty frame -> kBadInput), which counts it.
   const MosaicStep step = mosaicker_.process(converted ? frame : cv::Mat(), stamp_ns);
   if (step.status == MosaicStatus::kBadInput) warn_bad_input(converted ? step.message : converted.message());
@@ -229,12 +229,10 @@ void MosaickerComponent::on_image(const sensor_msgs::msg::Image& msg) {
 // nothing registers): anchored to the whole region, so that neither a false match before the
 // gap nor the camera's noise adds up over the gaps of a scan. Gaps the mosaicker's own search
 // spans are left to it.
-void MosaickerComponent::predict_across_gap(std::int64_t stamp_ns) {
-  const std::optional<cv::Point2d> predicted_px = bridge_.predict(stamp_ns);
-  if (!predicted_px) return;
+void MosaickerComponent::predict_across_gap(cv::Point2d predicted_px) {
   const cv::Point2d held_px = mosaicker_.position_px();
-  if (std::hypot(predicted_px->x - held_px.x, predicted_px->y - held_px.y) < mosaicker_.options().lost_search_px) return;
-  mosaicker_.predict_lost_position(*predicted_px);
+  if (std::hypot(predicted_px.x - held_px.x, predicted_px.y - held_px.y) < mosaicker_.options().lost_search_px) return;
+  mosaicker_.predict_lost_position(predicted_px);
   if (mosaicker_.lost()) ++period_.predicted;  // a stamp gap makes the frame lost too, uncounted
 }
 

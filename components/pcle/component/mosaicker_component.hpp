@@ -72,7 +72,7 @@ class MosaickerComponent : public core::Component {
   void declare_outputs(const core::Params& params);
   void on_image(const sensor_msgs::msg::Image& msg);
   void warn_bad_input(const std::string& why);
-  void predict_across_gap(std::int64_t stamp_ns);
+  void predict_across_gap(cv::Point2d predicted_px);  ///< predicted_px: the bridge's estimate
   void publish_shift(const MosaicStep& step, std::int64_t stamp_ns);
   void track_region(const MosaicStep& step);
   void on_request(const endoscan_msgs::msg::ScanRequest& msg);

@@ -131,14 +131,19 @@ void MosaicCanvas::ensure_contains(const cv::Rect& roi) {
 }
 
 cv::Mat MosaicCanvas::image() const {
-  cv::Mat out = cv::Mat::zeros(weight_.size(), CV_8UC1);
   if (sum_.empty()) {
-    return out;
+    return cv::Mat::zeros(weight_.size(), CV_8UC1);
   }
+  return mean_image(cv::Rect(0, 0, sum_.cols, sum_.rows));
+}
+
+cv::Mat MosaicCanvas::mean_image(const cv::Rect& canvas_rect) const {
+  const cv::Mat weight = weight_(canvas_rect);
   cv::Mat mean;
-  cv::divide(sum_, cv::max(weight_, 1e-6), mean);
+  cv::divide(sum_(canvas_rect), cv::max(weight, 1e-6), mean);
+  cv::Mat out;
   mean.convertTo(out, CV_8U);
-  out.setTo(0, weight_ <= 1e-3);
+  out.setTo(0, weight <= 1e-3);
   return out;
 }
 
@@ -167,12 +172,7 @@ const cv::Mat& MosaicCanvas::preview(int max_px, int* factor) {
 }
 
 void MosaicCanvas::render_preview(const cv::Rect& canvas_rect, int factor) {
-  const cv::Mat weight = weight_(canvas_rect);
-  cv::Mat mean;
-  cv::divide(sum_(canvas_rect), cv::max(weight, 1e-6), mean);
-  cv::Mat full;
-  mean.convertTo(full, CV_8U);
-  full.setTo(0, weight <= 1e-3);
+  const cv::Mat full = mean_image(canvas_rect);
   const cv::Rect target(canvas_rect.x / factor, canvas_rect.y / factor, canvas_rect.width / factor,
                         canvas_rect.height / factor);
   if (factor == 1) {

@@ -6,7 +6,6 @@
 #include <opencv2/core.hpp>
 
 #include <optional>
-
 #include <vector>
 
 namespace endoscan::pcle {

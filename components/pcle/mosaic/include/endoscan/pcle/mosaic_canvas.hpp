@@ -56,6 +56,7 @@ class MosaicCanvas {
   void build_mask();
   void ensure_contains(const cv::Rect& roi);  ///< roi in canvas pixels
   void blend(const cv::Mat& frame, cv::Point whole, float fx, float fy);
+  cv::Mat mean_image(const cv::Rect& canvas_rect) const;          ///< image() of a part
   void render_preview(const cv::Rect& canvas_rect, int factor);  ///< rect: whole blocks
 
   MosaicCanvasOptions options_;
