@@ -33,7 +33,7 @@ changed_sources() {
   changed=$(git diff --name-only --diff-filter=d "$base" HEAD -- '*.cpp' '*.hpp')
   { echo "$changed" | grep -E '\.cpp$' || true
     includers_of $(echo "$changed" | grep -E '\.hpp$' || true)
-  } | grep -vE '^(build|third_party)/' | sort -u
+  } | { grep -vE '^(build|third_party)/' || true; } | sort -u  # grep finds none: no change
 }
 
 mode=all
