@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -439,6 +440,49 @@ TEST_F(NodeTest, BadQosOverrideValueNamesTheKey) {
   }
   EXPECT_THROW(talker.create_publisher<PoseStamped>("/depth", QosProfile::default_profile()),
                ParameterError);
+}
+
+// A component stalled in one callback finds both topics' backlogs waiting; taking one sample
+// per job lets them interleave (taking a topic's whole backlog at once put every image ahead
+// of the poses that arrived beside them, and the mosaicker extrapolated stale poses).
+TEST_F(NodeTest, BacklogsOfTwoTopicsInterleaveAfterAStall) {
+  Node talker(*context_, "talker", params_for("talker"));
+  Node listener(*context_, "listener", params_for("listener"));
+  std::mutex order_mutex;
+  std::string order;  // one letter per delivered sample, in delivery order
+  const auto record = [&](char topic) {
+    std::lock_guard<std::mutex> lock(order_mutex);
+    order.push_back(topic);
+  };
+  const QosProfile deep = QosProfile::default_profile().with_depth(50);
+  auto images = listener.create_subscription<PoseStamped>(
+      "/images", deep, [&](const PoseStamped&, const MessageInfo&) { record('i'); });
+  auto poses = listener.create_subscription<PoseStamped>(
+      "/poses", deep, [&](const PoseStamped&, const MessageInfo&) { record('p'); });
+  auto image_pub = talker.create_publisher<PoseStamped>("/images", deep);
+  auto pose_pub = talker.create_publisher<PoseStamped>("/poses", deep);
+  ASSERT_TRUE(wait_until([&] { return images->matched_count() == 1 && poses->matched_count() == 1 &&
+                                      image_pub->matched_count() == 1 && pose_pub->matched_count() == 1; }));
+  listener.start();
+  talker.start();
+
+  std::atomic<bool> release{false};
+  listener.executor().post([&] {
+    while (!release.load()) std::this_thread::sleep_for(1ms);
+  });
+  constexpr int kEach = 20;
+  for (int i = 0; i < kEach; ++i) ASSERT_TRUE(image_pub->publish(sample_pose(i)));
+  for (int i = 0; i < kEach; ++i) ASSERT_TRUE(pose_pub->publish(sample_pose(i)));
+  std::this_thread::sleep_for(500ms);  // both backlogs reach the readers while the stall lasts
+  release.store(true);
+  ASSERT_TRUE(wait_until([&] {
+    std::lock_guard<std::mutex> lock(order_mutex);
+    return order.size() == 2U * kEach;
+  })) << "not every sample was delivered";
+  std::lock_guard<std::mutex> lock(order_mutex);
+  const std::string first_ten = order.substr(0, 10);
+  EXPECT_GE(std::count(first_ten.begin(), first_ten.end(), 'p'), 4)
+      << "delivery order " << order << ": one topic's backlog went first";
 }
 
 TEST_F(NodeTest, LatchedPublisherDeliversTheLastSampleToALateSubscription) {

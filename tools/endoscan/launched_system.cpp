@@ -1,5 +1,7 @@
 #include "launched_system.hpp"
 
+#include "endoscan/core/host.hpp"
+
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -16,6 +18,8 @@
 
 namespace endoscan::cli {
 namespace {
+
+constexpr double kSignalGraceS = 20.0;  // the launch saves the open region's mosaic first
 
 int decode(int wait_status) {
   if (WIFEXITED(wait_status)) return WEXITSTATUS(wait_status);
@@ -52,6 +56,22 @@ std::string self_executable() {
   _exit(127);
 }
 
+// On SIGINT or SIGTERM to this process (on the signal thread, the main one still running):
+// the child's pid as started, reaped here or by the main thread (then waitpid fails: gone).
+void stop_on_signal(pid_t pid, double grace_s) {
+  kill(pid, SIGINT);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(grace_s);
+  int wait_status = 0;
+  while (waitpid(pid, &wait_status, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      kill(-pid, SIGKILL);
+      waitpid(pid, &wait_status, 0);
+      return;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
+
 }  // namespace
 
 LaunchedSystem::~LaunchedSystem() { stop(5.0); }
@@ -71,6 +91,8 @@ core::Status LaunchedSystem::start(const std::string& launch_file, const std::st
   pid_ = fork();
   if (pid_ == 0) exec_launch(exe, launch_file, work_dir, log_path_);
   if (pid_ < 0) return core::Status::error("fork failed");
+  const pid_t child = pid_;
+  shutdown_hook_ = core::add_shutdown_hook([child] { stop_on_signal(child, kSignalGraceS); });
   return core::Status::ok();
 }
 
@@ -93,6 +115,8 @@ bool LaunchedSystem::wait_exit(double timeout_s) {
 }
 
 int LaunchedSystem::stop(double grace_s) {
+  if (shutdown_hook_ != 0) core::remove_shutdown_hook(shutdown_hook_);
+  shutdown_hook_ = 0;
   if (!running()) return exit_code_;
   kill(pid_, SIGINT);
   if (wait_exit(grace_s)) return exit_code_;

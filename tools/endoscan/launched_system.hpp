@@ -16,7 +16,8 @@ namespace endoscan::cli {
 /// The same domain is set in this process's environment so that sessions opened afterwards
 /// (ScanSession) talk to it. Only this child's PID is ever signalled: stop() sends SIGINT
 /// (the launch stops its processes and the mosaicker saves the open region), then SIGKILL
-/// after the grace period. The destructor stops it if still running.
+/// after the grace period. The destructor stops it if still running, and so does a SIGINT or
+/// SIGTERM to this process once core::exit_on_shutdown_signal() is on.
 class LaunchedSystem {
  public:
   LaunchedSystem() = default;
@@ -30,12 +31,14 @@ class LaunchedSystem {
   int stop(double grace_s = 20.0);
   bool running();
   int domain_id() const { return domain_id_; }
+  pid_t pid() const { return pid_; }  ///< -1 when not running
   const std::string& log_path() const { return log_path_; }
 
  private:
   bool wait_exit(double timeout_s);
 
   pid_t pid_ = -1;
+  int shutdown_hook_ = 0;  ///< stops the child if this process is interrupted (0: none)
   int exit_code_ = -1;
   int domain_id_ = 0;
   std::string log_path_;

@@ -47,5 +47,10 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (!transport.empty()) setenv("ENDOSCAN_TRANSPORT", transport.c_str(), 1);
+  // These never wait for a signal themselves (launch, run, sim and topic do): without the
+  // watcher, Ctrl-C would do nothing while they run.
+  for (const char* name : {"evaluate", "calibrate", "stereo", "mosaic", "scan"}) {
+    if (app.got_subcommand(name)) endoscan::core::exit_on_shutdown_signal();
+  }
   return action ? action() : 0;
 }

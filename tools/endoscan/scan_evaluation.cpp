@@ -681,8 +681,8 @@ core::Status start_system(const ScanEvaluationOptions& options, const WorkDir& d
   // A bad launch file or parameter fails within a second or two: say so instead of waiting.
   if (s) std::this_thread::sleep_for(std::chrono::seconds(3));
   if (s && !system->running()) s = core::Status::error("the launch exited at once; see " + system->log_path());
-  if (s) std::fprintf(stderr, "launched %s on ROS_DOMAIN_ID %d (log %s)\n", launch.c_str(), system->domain_id(),
-                      system->log_path().c_str());
+  if (s) std::fprintf(stderr, "launched %s on ROS_DOMAIN_ID %d (pid %d, log %s)\n", launch.c_str(), system->domain_id(),
+                      static_cast<int>(system->pid()), system->log_path().c_str());
   return s;
 }
 

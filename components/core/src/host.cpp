@@ -2,9 +2,14 @@
 
 #include "endoscan/core/logging.hpp"
 
+#include <unistd.h>
+
 #include <csignal>
+#include <cstdio>
 #include <ctime>
+#include <mutex>
 #include <stdexcept>
+#include <thread>
 
 namespace endoscan::core {
 
@@ -76,6 +81,62 @@ int wait_for_shutdown_signal(double timeout_s) {
   timeout.tv_nsec = static_cast<long>((timeout_s - static_cast<double>(timeout.tv_sec)) * 1e9);
   const int taken = sigtimedwait(&signals, nullptr, &timeout);
   return taken > 0 ? taken : 0;
+}
+
+namespace {
+
+struct ShutdownHooks {
+  std::mutex mutex;
+  std::map<int, std::function<void()>> hooks;  ///< by handle, oldest first
+  int next_handle = 1;
+};
+
+ShutdownHooks& shutdown_hooks() {
+  static ShutdownHooks instance;
+  return instance;
+}
+
+sigset_t shutdown_signals() {
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  return signals;
+}
+
+void run_hooks_and_exit(int signal_number) {
+  std::fprintf(stderr, "\n%s: stopping what this command started (again to force)\n",
+               signal_number == SIGINT ? "interrupted" : "terminated");
+  // A second signal now takes its default action: this thread no longer blocks it.
+  const sigset_t signals = shutdown_signals();
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);
+  ShutdownHooks& registry = shutdown_hooks();
+  std::lock_guard<std::mutex> lock(registry.mutex);
+  for (auto it = registry.hooks.rbegin(); it != registry.hooks.rend(); ++it) it->second();
+  std::fflush(nullptr);
+  _exit(128 + signal_number);
+}
+
+}  // namespace
+
+void exit_on_shutdown_signal() {
+  std::thread([] { run_hooks_and_exit(wait_for_shutdown_signal()); }).detach();
+}
+
+int add_shutdown_hook(std::function<void()> hook) {
+  ShutdownHooks& registry = shutdown_hooks();
+  std::lock_guard<std::mutex> lock(registry.mutex);
+  const int handle = registry.next_handle++;
+  registry.hooks.emplace(handle, std::move(hook));
+  return handle;
+}
+
+void remove_shutdown_hook(int handle) {
+  ShutdownHooks& registry = shutdown_hooks();
+  std::lock_guard<std::mutex> lock(registry.mutex);
+  registry.hooks.erase(handle);
 }
 
 }  // namespace endoscan::core

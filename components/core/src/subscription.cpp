@@ -56,13 +56,17 @@ int SubscriptionBase::matched_count() const {
   return status.current_count;
 }
 
-void SubscriptionBase::on_data_available(dds::DataReader* /*reader*/) {
+void SubscriptionBase::on_data_available(dds::DataReader* /*reader*/) { schedule_take(); }
+
+// The flag is cleared before the take: a sample arriving after the take found none raises
+// on_data_available, which then posts again.
+void SubscriptionBase::schedule_take() {
   if (take_pending_.exchange(true)) return;
   std::weak_ptr<SubscriptionBase> weak = weak_from_this();
   executor_.post([weak] {
     if (auto self = weak.lock()) {
       self->take_pending_.store(false);
-      self->take_all();
+      if (self->deliver_one()) self->schedule_take();
     }
   });
 }

@@ -195,6 +195,11 @@ void MosaickerComponent::declare_outputs(const core::Params& params) {
                                         "Registered frames the offset between the mosaic and the camera's track of "
                                         "the tip is averaged over (frames across a gap are placed with it)",
                                         core::Range{1, 100000});
+  const double max_lag_ms = params.declare("camera_max_lag_ms", static_cast<double>(bridge.max_extrapolation_ns) * 1e-6,
+                                           "The camera's track is not extrapolated further than this past its newest "
+                                           "pose (a turn in the path would be missed); beyond it frames go unchecked, ms",
+                                           core::Range{10.0, 2000.0});
+  bridge.max_extrapolation_ns = static_cast<std::int64_t>(max_lag_ms * 1e6);
   bridge_ = GapBridge(bridge);
 }
 
@@ -203,6 +208,7 @@ void MosaickerComponent::on_image(const sensor_msgs::msg::Image& msg) {
   const std::int64_t stamp_ns = core::from_time_msg(msg.header().stamp());
   cv::Mat frame;
   const core::Status converted = image_msg_to_mono8(msg, &mono8_, &frame);
+  record_pose_lag(stamp_ns);
   if (const std::optional<cv::Point2d> expected_px = bridge_.predict(stamp_ns)) {
     mosaicker_.expect_near(*expected_px, camera_gate_um_ / mosaicker_.um_per_px());
     predict_across_gap(*expected_px);  // used if this frame comes after a lost one or a gap in the stamps
@@ -234,6 +240,16 @@ void MosaickerComponent::predict_across_gap(cv::Point2d predicted_px) {
   if (std::hypot(predicted_px.x - held_px.x, predicted_px.y - held_px.y) < mosaicker_.options().lost_search_px) return;
   mosaicker_.predict_lost_position(predicted_px);
   if (mosaicker_.lost()) ++period_.predicted;  // a stamp gap makes the frame lost too, uncounted
+}
+
+// How stale the camera's track is at each frame: the bridge extrapolates over this lag.
+void MosaickerComponent::record_pose_lag(std::int64_t stamp_ns) {
+  const std::optional<std::int64_t> lag_ns = bridge_.pose_lag_ns(stamp_ns);
+  if (!lag_ns) return;
+  const double lag_ms = static_cast<double>(*lag_ns) * 1e-6;
+  period_.pose_lag_ms_sum += lag_ms;
+  period_.pose_lag_ms_max = std::max(period_.pose_lag_ms_max, lag_ms);
+  ++period_.lag_frames;
 }
 
 void MosaickerComponent::warn_bad_input(const std::string& why) {
@@ -466,9 +482,11 @@ void MosaickerComponent::log_summary() {
   const auto placed = p.by_status.at(static_cast<std::size_t>(MosaicStatus::kPlaced));
   node_.log().info("{} frames in {:.1f} s ({:.1f} Hz), {:.1f}% valid (invalid: {}; {} lost frames given the camera's "
                    "position, {} placed there, {} without a recent camera pose), cost mean {:.2f} ms max {:.2f} ms; "
-                   "region {}: {} frames blended, at ({:.0f}, {:.0f}) um",
+                   "camera pose lag mean {:.0f} ms max {:.0f} ms; region {}: {} frames blended, at ({:.0f}, {:.0f}) um",
                    p.frames, elapsed_s, elapsed_s > 0.0 ? n / elapsed_s : 0.0, 100.0 * static_cast<double>(p.valid) / n,
-                   invalid_reasons(p.by_status), p.predicted, placed, p.unchecked, p.cost_ms_sum / n, p.cost_ms_max, region_id_, mosaicker_.canvas().frame_count(),
+                   invalid_reasons(p.by_status), p.predicted, placed, p.unchecked, p.cost_ms_sum / n, p.cost_ms_max,
+                   p.lag_frames > 0 ? p.pose_lag_ms_sum / static_cast<double>(p.lag_frames) : 0.0, p.pose_lag_ms_max,
+                   region_id_, mosaicker_.canvas().frame_count(),
                    mosaicker_.position_px().x * mosaicker_.um_per_px(), mosaicker_.position_px().y * mosaicker_.um_per_px());
   if (p.bad_input > 0) {
     node_.log().warn("{} unusable /pcle/image frames in the last {:.1f} s (sent as valid = false); newest: {}",

@@ -67,10 +67,14 @@ class MosaickerComponent : public core::Component {
     std::array<std::uint64_t, kMosaicStatuses> by_status{};
     double cost_ms_sum = 0.0;
     double cost_ms_max = 0.0;
+    double pose_lag_ms_sum = 0.0;  ///< frame stamp minus the newest camera pose, over lag_frames
+    double pose_lag_ms_max = 0.0;
+    std::uint64_t lag_frames = 0;
   };
   MosaickerOptions declare_options(const core::Params& params);
   void declare_outputs(const core::Params& params);
   void on_image(const sensor_msgs::msg::Image& msg);
+  void record_pose_lag(std::int64_t stamp_ns);
   void warn_bad_input(const std::string& why);
   void predict_across_gap(cv::Point2d predicted_px);  ///< predicted_px: the bridge's estimate
   void publish_shift(const MosaicStep& step, std::int64_t stamp_ns);

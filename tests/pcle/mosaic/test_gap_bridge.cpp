@@ -65,11 +65,32 @@ TEST(GapBridge, NothingWithoutAnOriginOrWithoutPosesAroundTheStamp) {
   EXPECT_FALSE(bridge.camera_px(500'000'000)) << "no origin yet";
   bridge.start_region(origin(), kUmPerPx);
   EXPECT_TRUE(bridge.camera_px(500'000'000));
-  EXPECT_TRUE(bridge.camera_px(1'400'000'000)) << "extrapolated over a stalled 0.4 s";
-  EXPECT_FALSE(bridge.camera_px(2'000'000'000)) << "the newest pose is a second old";
+  EXPECT_TRUE(bridge.camera_px(1'100'000'000)) << "the marker's usual lag is bridged";
+  EXPECT_FALSE(bridge.camera_px(1'400'000'000)) << "the newest pose is 0.4 s old";
+  EXPECT_EQ(bridge.pose_lag_ns(1'100'000'000), 100'000'000);
+  EXPECT_EQ(bridge.pose_lag_ns(990'000'000), -10'000'000) << "a pose after the stamp has arrived";
   bridge.clear_region();
   EXPECT_FALSE(bridge.predict(500'000'000));
   EXPECT_FALSE(bridge.has_origin());
+}
+
+// A raster's row end: the probe turns back at 1 s, and the poses stop there (the marker fell
+// behind). A line through them, carried 0.4 s on, would put the frame 0.8 mm from the probe
+// (it did, in the grid scans, and the frames placed there spoilt the mosaic).
+TEST(GapBridge, NoEstimateFarPastTheNewestPoseWhereThePathMayHaveTurned) {
+  GapBridge bridge;
+  add_track(&bridge, 1'000'000'000);
+  bridge.start_region(origin(), kUmPerPx);
+  const std::int64_t frame_ns = 1'400'000'000;  // truth: back at x = 0.6 mm
+  EXPECT_FALSE(bridge.predict(frame_ns));
+  GapBridgeOptions patient;
+  patient.max_extrapolation_ns = 500'000'000;
+  GapBridge old_rule(patient);
+  add_track(&old_rule, 1'000'000'000);
+  old_rule.start_region(origin(), kUmPerPx);
+  const std::optional<cv::Point2d> px = old_rule.predict(frame_ns);
+  ASSERT_TRUE(px);
+  EXPECT_GT(std::abs(px->x * kUmPerPx - 600.0), 700.0) << "the extrapolation this limit refuses";
 }
 
 TEST(GapBridge, PredictionsCarryTheOffsetTheRegisteredFramesShowed) {

@@ -40,12 +40,24 @@ void GapBridge::clear_region() {
 
 // Least squares p(t) = a + b (t - stamp) over the window: a is the tip at the stamp, also
 // when every pose is older (constant velocity over a fifth of a second).
-std::optional<Eigen::Vector3d> GapBridge::tip_at(std::int64_t stamp_ns) const {
+std::optional<std::int64_t> GapBridge::newest_fit_pose_ns(std::int64_t stamp_ns) const {
   const std::int64_t last_ns = stamp_ns + options_.fit_after_ns;
   std::optional<std::int64_t> newest_ns;
   for (const StampedPose& pose : poses_) {
     if (pose.stamp_ns <= last_ns && (!newest_ns || pose.stamp_ns > *newest_ns)) newest_ns = pose.stamp_ns;
   }
+  return newest_ns;
+}
+
+std::optional<std::int64_t> GapBridge::pose_lag_ns(std::int64_t stamp_ns) const {
+  const std::optional<std::int64_t> newest_ns = newest_fit_pose_ns(stamp_ns);
+  if (!newest_ns) return std::nullopt;
+  return stamp_ns - *newest_ns;
+}
+
+std::optional<Eigen::Vector3d> GapBridge::tip_at(std::int64_t stamp_ns) const {
+  const std::int64_t last_ns = stamp_ns + options_.fit_after_ns;
+  const std::optional<std::int64_t> newest_ns = newest_fit_pose_ns(stamp_ns);
   if (!newest_ns || stamp_ns - *newest_ns > options_.max_extrapolation_ns) return std::nullopt;
   Eigen::Vector3d sum_p = Eigen::Vector3d::Zero();
   Eigen::Vector3d sum_tp = Eigen::Vector3d::Zero();

@@ -6,6 +6,7 @@
 #include "endoscan/core/context.hpp"
 #include "endoscan/core/status.hpp"
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -56,5 +57,16 @@ class ComponentHost {
 void block_shutdown_signals();
 /// Waits for SIGINT or SIGTERM (or the timeout, if positive); returns the signal, 0 on timeout.
 int wait_for_shutdown_signal(double timeout_s = 0.0);
+
+/// For commands that never wait for a signal themselves (evaluations, scans, calibrations),
+/// where the blocked SIGINT and SIGTERM would otherwise do nothing: a thread takes the first
+/// one, runs the shutdown hooks (newest first: stop the child processes this one started) and
+/// ends the process with 128 + the signal. A second signal during the hooks ends it at once.
+void exit_on_shutdown_signal();
+/// Work a shutdown by signal does before the process ends; returns a handle for removal. A
+/// hook must not add or remove hooks.
+int add_shutdown_hook(std::function<void()> hook);
+/// Waits for the hook if it is running (so that what it uses may then be destroyed).
+void remove_shutdown_hook(int handle);
 
 }  // namespace endoscan::core

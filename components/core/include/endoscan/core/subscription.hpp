@@ -28,7 +28,10 @@ struct MessageInfo {
 
 /// The Fast DDS side of a subscription. The middleware's listener thread only flags new
 /// data and posts one take job to the executor; the executor thread takes the samples and
-/// runs the user callback, so callbacks never block Fast DDS.
+/// runs the user callback, so callbacks never block Fast DDS. A job delivers one sample and
+/// queues the next behind the jobs already waiting: after a stall, the backlogs of a
+/// component's subscriptions interleave, so a burst of images is not all processed before the
+/// poses that arrived beside them.
 class SubscriptionBase : public eprosima::fastdds::dds::DataReaderListener,
                          public std::enable_shared_from_this<SubscriptionBase> {
  public:
@@ -49,8 +52,8 @@ class SubscriptionBase : public eprosima::fastdds::dds::DataReaderListener,
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override;
 
  protected:
-  /// Takes and delivers every available sample; runs on the executor thread.
-  virtual void take_all() = 0;
+  /// Takes and delivers one available sample; false when none was left. Executor thread.
+  virtual bool deliver_one() = 0;
   /// Takes one sample into `sample`; false when none is left.
   bool take_one(WireSample* sample, MessageInfo* info);
 
@@ -63,6 +66,8 @@ class SubscriptionBase : public eprosima::fastdds::dds::DataReaderListener,
   QosProfile qos_;
   eprosima::fastdds::dds::Topic* topic_ = nullptr;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  void schedule_take();
+
   std::atomic<bool> take_pending_{false};
 };
 
@@ -79,11 +84,13 @@ class Subscription : public SubscriptionBase {
         callback_(std::move(callback)) {}
 
  protected:
-  void take_all() override {
+  bool deliver_one() override {
     T message;
     WireSample sample{&message, nullptr};
     MessageInfo info;
-    while (take_one(&sample, &info)) callback_(message, info);
+    if (!take_one(&sample, &info)) return false;
+    callback_(message, info);
+    return true;
   }
 
  private:
@@ -101,11 +108,13 @@ class RawSubscription : public SubscriptionBase {
         callback_(std::move(callback)) {}
 
  protected:
-  void take_all() override {
+  bool deliver_one() override {
     RawMessage message;
     WireSample sample{nullptr, &message};
     MessageInfo info;
-    while (take_one(&sample, &info)) callback_(message, info);
+    if (!take_one(&sample, &info)) return false;
+    callback_(message, info);
+    return true;
   }
 
  private:

@@ -22,7 +22,7 @@ struct GapBridgeOptions {
   /// raster's row ends the line through older poses overshoots the turn (by ~100 um at 0.2 s).
   std::int64_t fit_span_ns = 120'000'000;
   std::int64_t fit_after_ns = 80'000'000;
-  std::int64_t max_extrapolation_ns = 500'000'000;  ///< newest pose older than this: no estimate
+  std::int64_t max_extrapolation_ns = 150'000'000;  ///< newest pose older than this: no estimate
   /// Registered frames the mosaic-minus-camera offset is averaged over. The camera's error
   /// in the image plane wanders slowly (tens of um over seconds, about 10 um over a gap):
   /// a short average follows it, a long one keeps separate pieces of the mosaic consistent.
@@ -56,6 +56,9 @@ class GapBridge {
   void observe(std::int64_t stamp_ns, cv::Point2d mosaic_px);
   /// Where the frame at stamp_ns lies by the camera: camera_px() + the offset.
   std::optional<cv::Point2d> predict(std::int64_t stamp_ns) const;
+  /// How far stamp_ns lies past the newest pose the fit for it would use (negative when a pose
+  /// after the stamp has arrived); none without poses up to fit_after_ns after it.
+  std::optional<std::int64_t> pose_lag_ns(std::int64_t stamp_ns) const;
 
  private:
   struct StampedPose {
@@ -63,6 +66,7 @@ class GapBridge {
     Eigen::Isometry3d T_camera_tip = Eigen::Isometry3d::Identity();
   };
   std::optional<Eigen::Vector3d> tip_at(std::int64_t stamp_ns) const;
+  std::optional<std::int64_t> newest_fit_pose_ns(std::int64_t stamp_ns) const;
 
   GapBridgeOptions options_;
   std::deque<StampedPose> poses_;               ///< oldest first
