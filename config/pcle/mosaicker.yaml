@@ -12,6 +12,7 @@ mosaicker:
     lost_min_ncc: 0.7           # ... and the NCC it needs (weaker peaks after a gap are mostly false)
     camera_offset_frames: 2000  # registered frames the mosaic-minus-camera offset averages over (25 s at 80 Hz)
     camera_gate_um: 100.0       # a frame registered farther from the camera's track (+ offset) is placed on it
+    camera_pull: 0.02           # ... one within it moves by this share toward it (time constant 0.6 s at 80 Hz)
     camera_max_lag_ms: 150.0    # the camera's track is extrapolated at most this far past its newest pose
     max_frame_gap_ms: 50.0      # a frame this much after the previous one counts as after a lost one
     edge_coherence: 1.5         # above 1: off; 0.6: a frame that one-dimensional is a lone edge, registered across it only

@@ -485,6 +485,42 @@ TEST_F(NodeTest, BacklogsOfTwoTopicsInterleaveAfterAStall) {
       << "delivery order " << order << ": one topic's backlog went first";
 }
 
+// A callback that needs another topic's newest samples takes them first: after a stall, the
+// image callback sees every pose published before the image, not only the first of the backlog.
+TEST_F(NodeTest, ACallbackCanTakeAnotherTopicsPendingSamplesFirst) {
+  Node talker(*context_, "talker", params_for("talker"));
+  Node listener(*context_, "listener", params_for("listener"));
+  const QosProfile deep = QosProfile::default_profile().with_depth(50);
+  std::atomic<int> poses_seen{0};
+  std::atomic<int> poses_at_image{-1};
+  std::shared_ptr<Subscription<PoseStamped>> poses = listener.create_subscription<PoseStamped>(
+      "/poses", deep, [&](const PoseStamped&, const MessageInfo&) { ++poses_seen; });
+  auto images = listener.create_subscription<PoseStamped>("/images", deep, [&](const PoseStamped&, const MessageInfo&) {
+    poses->deliver_pending();
+    poses_at_image.store(poses_seen.load());
+  });
+  auto pose_pub = talker.create_publisher<PoseStamped>("/poses", deep);
+  auto image_pub = talker.create_publisher<PoseStamped>("/images", deep);
+  ASSERT_TRUE(wait_until([&] { return images->matched_count() == 1 && poses->matched_count() == 1 &&
+                                      image_pub->matched_count() == 1 && pose_pub->matched_count() == 1; }));
+  listener.start();
+  talker.start();
+  std::atomic<bool> release{false};
+  listener.executor().post([&] {
+    while (!release.load()) std::this_thread::sleep_for(1ms);
+  });
+  constexpr int kPoses = 5;
+  for (int i = 0; i < kPoses; ++i) ASSERT_TRUE(pose_pub->publish(sample_pose(i)));
+  ASSERT_TRUE(image_pub->publish(sample_pose(0)));
+  std::this_thread::sleep_for(500ms);  // all reach the readers while the stall lasts
+  release.store(true);
+  ASSERT_TRUE(wait_until([&] { return poses_at_image.load() >= 0; })) << "the image was not delivered";
+  EXPECT_EQ(poses_at_image.load(), kPoses);
+  ASSERT_TRUE(wait_until([&] { return poses_seen.load() == kPoses; }));
+  std::this_thread::sleep_for(100ms);
+  EXPECT_EQ(poses_seen.load(), kPoses) << "a pose was delivered twice";
+}
+
 TEST_F(NodeTest, LatchedPublisherDeliversTheLastSampleToALateSubscription) {
   Node talker(*context_, "talker", params_for("talker"));
   auto pub = talker.create_publisher<PoseStamped>("/surface/pose", QosProfile::latched());

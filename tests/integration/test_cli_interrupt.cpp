@@ -9,6 +9,7 @@
 #include <signal.h>
 
 #include <cerrno>
+#include <filesystem>
 #include <regex>
 #include <string>
 
@@ -17,10 +18,18 @@ namespace {
 using endoscan::test::ChildProcess;
 using endoscan::test::wait_until;
 
+const std::regex kLaunched(R"(launched (\S+) on ROS_DOMAIN_ID \d+ \(pid (\d+),)");
+
 int launched_pid(const std::string& output) {
   std::smatch match;
-  static const std::regex kLaunched(R"(launched .* on ROS_DOMAIN_ID \d+ \(pid (\d+),)");
-  return std::regex_search(output, match, kLaunched) ? std::stoi(match[1]) : -1;
+  return std::regex_search(output, match, kLaunched) ? std::stoi(match[2]) : -1;
+}
+
+/// The evaluation's temporary folder (where it wrote the launch file).
+std::filesystem::path work_dir_of(const std::string& output) {
+  std::smatch match;
+  return std::regex_search(output, match, kLaunched) ? std::filesystem::path(match[1].str()).parent_path()
+                                                     : std::filesystem::path();
 }
 
 void expect_interrupt_stops_the_launch(int signal_number) {
@@ -38,6 +47,9 @@ void expect_interrupt_stops_the_launch(int signal_number) {
   errno = 0;
   EXPECT_EQ(kill(launch_pid, 0), -1) << "the launch (pid " << launch_pid << ") outlived the evaluation";
   EXPECT_EQ(errno, ESRCH);
+  const std::filesystem::path work_dir = work_dir_of(evaluation.output());
+  EXPECT_FALSE(work_dir.empty());
+  EXPECT_FALSE(std::filesystem::exists(work_dir)) << work_dir << " was left behind";
 }
 
 TEST(CliInterrupt, SigintStopsTheLaunchedSystemAndExits) { expect_interrupt_stops_the_launch(SIGINT); }

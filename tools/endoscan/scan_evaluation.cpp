@@ -3,6 +3,8 @@
 #include "launched_system.hpp"
 #include "scan_session.hpp"
 
+#include "endoscan/core/host.hpp"
+
 #include <Eigen/Dense>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -632,7 +634,12 @@ core::Status write_launch(const ScanEvaluationOptions& options, const std::strin
 struct WorkDir {
   std::string path;
   bool remove = false;
+  int shutdown_hook = 0;  ///< removes a temporary folder on Ctrl-C too (after the launch stopped)
+  WorkDir() = default;
+  WorkDir(const WorkDir&) = delete;
+  WorkDir& operator=(const WorkDir&) = delete;
   ~WorkDir() {
+    if (shutdown_hook != 0) core::remove_shutdown_hook(shutdown_hook);
     std::error_code ec;
     if (remove) std::filesystem::remove_all(path, ec);
   }
@@ -649,6 +656,10 @@ core::Status make_work_dir(const ScanEvaluationOptions& options, WorkDir* dir) {
   if (mkdtemp(pattern.data()) == nullptr) return core::Status::error("cannot create a temporary directory");
   dir->path = pattern;
   dir->remove = true;
+  dir->shutdown_hook = core::add_shutdown_hook([path = dir->path] {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  });
   return core::Status::ok();
 }
 

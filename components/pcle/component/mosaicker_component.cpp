@@ -104,7 +104,8 @@ MosaickerComponent::MosaickerComponent(core::Node& node, const core::Params& par
   image_pub_ = node.create_publisher<sensor_msgs::msg::Image>("/mosaic/image", Q::sensor_data());
   info_pub_ = node.create_publisher<endoscan_msgs::msg::MosaicInfo>("/mosaic/info", Q::default_profile());
   image_sub_ = node.create_subscription<sensor_msgs::msg::Image>(
-      "/pcle/image", Q::sensor_data().with_depth(20), [this](const sensor_msgs::msg::Image& m) { on_image(m); });
+      // 0.8 s at 80 Hz: frames that arrive while the canvas grows (up to 0.7 s) wait, not drop.
+      "/pcle/image", Q::sensor_data().with_depth(64), [this](const sensor_msgs::msg::Image& m) { on_image(m); });
   request_sub_ = node.create_subscription<endoscan_msgs::msg::ScanRequest>(
       "/scan/request", Q::default_profile(), [this](const endoscan_msgs::msg::ScanRequest& m) { on_request(m); });
   status_sub_ = node.create_subscription<endoscan_msgs::msg::ScanStatus>(
@@ -145,6 +146,10 @@ MosaickerOptions MosaickerComponent::declare_options(const core::Params& params)
                                   "NCC the first frame after an unusable one needs to register (else it is placed "
                                   "by the camera's track, or rejected)",
                                   core::Range{0.0, 1.0});
+  o.estimate_pull = params.declare("camera_pull", o.estimate_pull,
+                                   "Share of its distance to the camera's track (+ offset) by which each "
+                                   "registered frame moves toward it (0: registration alone between gaps)",
+                                   core::Range{0.0, 1.0});
   o.max_frame_gap_ns = static_cast<std::int64_t>(
       1e6 * params.declare("max_frame_gap_ms", 1e-6 * static_cast<double>(o.max_frame_gap_ns),
                            "A frame stamped this much after the previous one is taken as after a lost one, ms",
@@ -208,6 +213,7 @@ void MosaickerComponent::on_image(const sensor_msgs::msg::Image& msg) {
   const std::int64_t stamp_ns = core::from_time_msg(msg.header().stamp());
   cv::Mat frame;
   const core::Status converted = image_msg_to_mono8(msg, &mono8_, &frame);
+  pose_sub_->deliver_pending();
   record_pose_lag(stamp_ns);
   if (const std::optional<cv::Point2d> expected_px = bridge_.predict(stamp_ns)) {
     mosaicker_.expect_near(*expected_px, camera_gate_um_ / mosaicker_.um_per_px());

@@ -160,6 +160,29 @@ TEST(MosaickerBadInput, AFrameFarFromTheOutsideEstimateIsPlacedThere) {
   EXPECT_NEAR(next.y_px - overruled.y_px, 0.0, 0.3);
 }
 
+// Registration keeps the fine motion, the outside estimate the slow part: an estimate that
+// stays 10 px off the registered track draws the track to it, without changing the increments.
+TEST(MosaickerBadInput, RegisteredFramesAreDrawnTowardTheOutsideEstimate) {
+  for (const double pull : {0.05, 0.0}) {
+    MosaickerOptions options;
+    options.estimate_pull = pull;
+    Mosaicker m(options);
+    const cv::Point2d first(200, 300);
+    MosaicStep step;
+    for (int i = 0; i < 80; ++i) {
+      if (i > 0) m.expect_near(cv::Point2d(2.0 * i, 10.0), 20.0);
+      step = m.process(frame_at(first + cv::Point2d(2.0 * i, 0)), i);
+      ASSERT_TRUE(step.valid) << step.message;
+      ASSERT_NE(step.status, MosaicStatus::kPlaced);
+      if (i > 1) {
+        EXPECT_NEAR(step.dx_px, 2.0, 0.3) << "the increment is registration's";
+      }
+    }
+    EXPECT_NEAR(step.x_px, 158.0, 0.5);
+    EXPECT_NEAR(step.y_px, pull > 0.0 ? 10.0 : 0.0, 0.5) << "pull " << pull;
+  }
+}
+
 // After a gap a weak peak is not trusted: noise that leaves an NCC between min_ncc and
 // lost_min_ncc registers while tracking but not as the first frame after a dark one.
 TEST(MosaickerBadInput, AWeakMatchAfterAGapIsNotTrusted) {
@@ -242,6 +265,7 @@ TEST(FrameRegistrar, ALoneLineIsAnEdgeAndTissueIsNot) {
 TEST(MosaickerBadInput, AlongALoneLineTheOutsideEstimateGivesTheMotion) {
   MosaickerOptions options;
   options.registrar.edge_coherence = 0.6;
+  options.estimate_pull = 0.0;  // the edge rule alone (the pull would draw across the line too)
   Mosaicker m(options);
   const cv::Point2d start(520, 300);
   const cv::Point2d step_px(0.5, 3.0);  // mostly along the line

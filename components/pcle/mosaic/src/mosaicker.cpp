@@ -282,6 +282,15 @@ cv::Point2d Mosaicker::close_loop(MosaicStep& step, cv::Point2d position_px) {
   return obs.correction_px;
 }
 
+// The recent frames move with the current one, as for a loop closure, so that the next
+// registration against them keeps the pull.
+cv::Point2d Mosaicker::pull_toward_estimate(cv::Point2d position_px, bool overruled) {
+  if (!expected_px_ || overruled || options_.estimate_pull <= 0.0) return {};
+  const cv::Point2d pull = (*expected_px_ - position_px) * options_.estimate_pull;
+  for (HistoryEntry& h : history_) h.position_px += pull;
+  return pull;
+}
+
 // On a lone edge registration measures the shift across it only; along it the frame takes
 // the outside estimate's position, or the constant-velocity motion while tracking.
 cv::Point2d Mosaicker::across_edge_only(cv::Point2d position_px) const {
@@ -302,9 +311,10 @@ void Mosaicker::accept(MosaicStep& step, cv::Point2d position_px) {
   const double disagreement_px = overruled ? norm(position_px - *expected_px_) : 0.0;
   position_px = overruled ? *expected_px_ : across_edge_only(position_px);
   const bool restart = lost_ || overruled;  // no motion to predict from
-  // The increment is what registration measured; a loop closure moves the position only.
+  // The increment is what registration measured; a loop closure or the estimate's pull moves
+  // the position only.
   const cv::Point2d increment = position_px - position_px_;
-  const cv::Point2d position = position_px + close_loop(step, position_px);
+  const cv::Point2d position = position_px + close_loop(step, position_px) + pull_toward_estimate(position_px, overruled);
   velocity_px_ = restart ? cv::Point2d() : increment;
   tracked_frames_ = restart ? 1 : tracked_frames_ + 1;
   position_px_ = position;

@@ -48,6 +48,13 @@ class SubscriptionBase : public eprosima::fastdds::dds::DataReaderListener,
   /// Number of publishers matched right now.
   int matched_count() const;
   const std::string& topic() const { return ros_topic_; }
+  /// Delivers every sample that has arrived, now. Only on the owning executor's thread: for a
+  /// callback that needs another topic's newest samples first (the mosaicker takes the
+  /// camera's poses before each frame, so that a backlog of frames is not matched to stale ones).
+  void deliver_pending() {
+    while (deliver_one()) {
+    }
+  }
 
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override;
 

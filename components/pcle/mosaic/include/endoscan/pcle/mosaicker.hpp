@@ -61,6 +61,13 @@ struct MosaickerOptions {
   /// a gap the constant-velocity check is gone, and on sparse structure (a grid's lines) weak
   /// peaks are mostly false matches, which would misplace everything registered after them.
   double lost_min_ncc = 0.7;
+  /// Share of its distance to the outside estimate (expect_near()) by which each registered
+  /// frame, and the recent frames it registers against, move toward that estimate: the
+  /// estimate's slow part anchors the mosaic, registration keeps the fine motion. Registration
+  /// chains drift apart between gaps (each run in contact sits ~25 um from the truth on the grid
+  /// phantom), while the camera's error changes slowly (~15 um). 0.02 at 80 Hz: a time constant
+  /// of 0.6 s. 0: off.
+  double estimate_pull = 0.02;
   /// A frame stamped this much after the previous one comes after a gap (frames dropped on the
   /// way, or a stalled consumer): the probe moved an unknown amount, so it is searched and
   /// accepted as after a lost frame. 4 frame periods at 80 Hz.
@@ -109,7 +116,8 @@ class Mosaicker {
   /// registration puts farther away is placed at the estimate instead (kPlaced), and tracking
   /// goes on from there. For the next process() call only. It catches what registration cannot
   /// see for itself: a slide along a lone straight edge (the aperture problem) or a match to
-  /// the wrong period of a regular pattern.
+  /// the wrong period of a regular pattern. A frame within the gate moves toward it by
+  /// estimate_pull.
   void expect_near(cv::Point2d position_px, double gate_px) {
     expected_px_ = position_px;
     expected_gate_px_ = gate_px;
@@ -141,6 +149,7 @@ class Mosaicker {
   MosaicStep process_frame(const cv::Mat& frame, MosaicStep step);
   void accept(MosaicStep& step, cv::Point2d position_px);
   cv::Point2d close_loop(MosaicStep& step, cv::Point2d position_px);
+  cv::Point2d pull_toward_estimate(cv::Point2d position_px, bool overruled);
   int choose_reference(cv::Point2d predicted_px) const;
   int sticky_reference(cv::Point2d predicted_px) const;
   void remember(cv::Point2d position_px);
