@@ -18,7 +18,7 @@ include(GoogleTest)
 # The transport round trips move 1.2 MB frames over shared memory alone; beside the stereo
 # tests' simulators under ASan they miss their 20 s (they pass in about 1 s alone), so they
 # run by themselves.
-gtest_discover_tests(integration_tests TEST_FILTER "-Transports/*:CalibrateMarkerCli.*:OneBoxScan.*:EvaluateServoCli.*:EvaluatePatternsCli.*"
+gtest_discover_tests(integration_tests TEST_FILTER "-Transports/*:CalibrateMarkerCli.*:OneBoxScan.*:EvaluateServoCli.*:EvaluatePatternsCli.*:EvaluateMosaicAccuracyCli.*"
   PROPERTIES TIMEOUT 90 LABELS integration)
 # The whole system scanning on the sim, faults injected one after the other: about a minute.
 # Not under ASan (the asan test preset leaves out whole_system): there the sim and six
@@ -37,5 +37,8 @@ gtest_discover_tests(integration_tests TEST_FILTER "CalibrateMarkerCli.*:Evaluat
 # not under ASan, like the other evaluations.
 gtest_discover_tests(integration_tests TEST_FILTER "EvaluatePatternsCli.*"
   PROPERTIES TIMEOUT 400 LABELS long_evaluation RUN_SERIAL TRUE)
+# Three raster scans of the grid phantom against the grid target (about 7 min), the same way.
+gtest_discover_tests(integration_tests TEST_FILTER "EvaluateMosaicAccuracyCli.*"
+  PROPERTIES TIMEOUT 900 LABELS long_evaluation RUN_SERIAL TRUE)
 gtest_discover_tests(integration_tests TEST_FILTER "Transports/*"
   PROPERTIES TIMEOUT 90 LABELS integration RUN_SERIAL TRUE)

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <functional>
@@ -75,6 +76,28 @@ TEST(GridFit, AnExactGridFitsToAFewMicrometres) {
   EXPECT_LT(fit.free_rms_um, 4.0);
   // The grid looks the same every 90 degrees.
   EXPECT_NEAR(std::remainder(fit.rotation_deg - grid.rotation_deg, 90.0), 0.0, 0.3);
+}
+
+// A hole blended 200 um from where the lines put it (frames placed off): the largest residual
+// is that hole's, and the split RMS says the lines are fine.
+TEST(GridFit, AMisplacedHoleIsTheWorstFeatureAndShowsInTheHolesRms) {
+  SyntheticGrid grid;
+  grid.rotation_deg = 0.0;
+  grid.t_um = Eigen::Vector2d::Zero();
+  // The hole at grid (500, 500) drawn at (700, 500): the mosaic point q = g, 0.8 um a pixel.
+  cv::Mat image = grid.render();
+  const double c = 0.5 * (grid.size_px - 1);
+  const auto px = [&](double um) { return static_cast<int>(std::lround(c + um / kUmPerPx)); };
+  cv::circle(image, {px(500.0), px(500.0)}, static_cast<int>(100.0 / kUmPerPx) + 1, cv::Scalar(200), cv::FILLED);
+  cv::circle(image, {px(700.0), px(500.0)}, static_cast<int>(100.0 / kUmPerPx), cv::Scalar(0), cv::FILLED);
+  GridFit fit;
+  ASSERT_TRUE(fit_grid(image, kUmPerPx, GridLayout{}, &fit));
+  EXPECT_GT(fit.max_um, 150.0);
+  EXPECT_TRUE(fit.worst_is_hole);
+  EXPECT_NEAR(fit.worst_xy_um.x(), 700.0, 5.0);
+  EXPECT_NEAR(fit.worst_xy_um.y(), 500.0, 5.0);
+  EXPECT_GT(fit.hole_rms_um, 50.0);
+  EXPECT_LT(fit.line_rms_um, 5.0);
 }
 
 // The mosaic 3 % too small, centred on a hole: two lines of each family 500 grid um either

@@ -383,17 +383,28 @@ Eigen::Vector4d solve_rigid(const std::vector<LineFeature>& features, double the
 struct ResidualStats {
   double rms_um = 0.0;
   double max_um = 0.0;
+  double line_rms_um = 0.0;  ///< over the line-centre samples only
+  double hole_rms_um = 0.0;  ///< over the holes' coordinates only (0: no hole)
+  Eigen::Vector2d worst_xy_um = Eigen::Vector2d::Zero();
+  bool worst_is_hole = false;
 };
 
 ResidualStats residual_stats(const std::vector<LineFeature>& features, const Eigen::Vector4d& p) {
-  double sum_sq = 0.0;
+  double sum_sq[2] = {0.0, 0.0};
+  int count[2] = {0, 0};
   ResidualStats stats;
   for (const LineFeature& f : features) {
     const double r = residual_um(f, p);
-    sum_sq += r * r;
-    stats.max_um = std::max(stats.max_um, std::abs(r));
+    sum_sq[f.hole ? 1 : 0] += r * r;
+    ++count[f.hole ? 1 : 0];
+    if (std::abs(r) <= stats.max_um) continue;
+    stats.max_um = std::abs(r);
+    stats.worst_xy_um = f.xy_um;
+    stats.worst_is_hole = f.hole;
   }
-  stats.rms_um = std::sqrt(sum_sq / static_cast<double>(features.size()));
+  stats.rms_um = std::sqrt((sum_sq[0] + sum_sq[1]) / static_cast<double>(features.size()));
+  stats.line_rms_um = count[0] > 0 ? std::sqrt(sum_sq[0] / count[0]) : 0.0;
+  stats.hole_rms_um = count[1] > 0 ? std::sqrt(sum_sq[1] / count[1]) : 0.0;
   return stats;
 }
 
@@ -719,6 +730,10 @@ Eigen::Vector2d imaged_extent_mm(const cv::Mat& mosaic, double um_per_px) {
 nlohmann::json fit_json(const GridFit& f) {
   return {{"rms_um", f.rms_um},
           {"max_um", f.max_um},
+          {"line_rms_um", f.line_rms_um},
+          {"hole_rms_um", f.hole_rms_um},
+          // Where the largest residual is: um from the mosaic image's centre, x right, y down.
+          {"worst", {{"x_um", f.worst_xy_um.x()}, {"y_um", f.worst_xy_um.y()}, {"hole", f.worst_is_hole}}},
           {"features", f.features},
           {"holes", f.holes},
           {"lines_u", f.lines_u},
@@ -859,6 +874,10 @@ core::Status fit_grid(const cv::Mat& mosaic, double um_per_px, const GridLayout&
   const ResidualStats rigid_stats = residual_stats(features, rigid);
   out->rms_um = rigid_stats.rms_um;
   out->max_um = rigid_stats.max_um;
+  out->line_rms_um = rigid_stats.line_rms_um;
+  out->hole_rms_um = rigid_stats.hole_rms_um;
+  out->worst_xy_um = rigid_stats.worst_xy_um;
+  out->worst_is_hole = rigid_stats.worst_is_hole;
   out->rotation_deg = std::atan2(rigid[1], rigid[0]) * 180.0 / kPi;
   out->translation_um = rigid.tail<2>();
   out->scale = std::hypot(similarity[0], similarity[1]);

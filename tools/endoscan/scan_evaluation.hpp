@@ -80,6 +80,11 @@ struct GridFit {
   double rms_um = 0.0;         ///< rigid fit: the features' distances to their true lines (and
                                ///< the holes' x, y offsets from their true centres)
   double max_um = 0.0;
+  double line_rms_um = 0.0;    ///< diagnostic: the rigid fit's RMS over the line samples only
+  double hole_rms_um = 0.0;    ///< and over the holes' coordinates only (0: no hole)
+  Eigen::Vector2d worst_xy_um = Eigen::Vector2d::Zero();  ///< the largest residual's feature,
+                                                          ///< um from the image's centre
+  bool worst_is_hole = false;
   double scale = 1.0;          ///< diagnostic: the free similarity's scale, grid um per mosaic um
   double free_rms_um = 0.0;    ///< diagnostic: that similarity's RMS (hides a scale error)
 };
