@@ -29,12 +29,14 @@ TEST(EvaluateMosaicAccuracyCli, TheGridErrorIsWithinTheTargetAndTheScansRepeat) 
   ASSERT_EQ(results.at("scans").size(), 3u) << results.dump(2);
   for (const nlohmann::json& scan : results.at("scans")) {
     SCOPED_TRACE(scan.at("region_id").get<std::string>());
+    EXPECT_EQ(scan.at("final_state").get<std::string>(), "DONE");
+    // The pooled figure leaves out a mosaic the fit could not take: that must fail here.
+    ASSERT_TRUE(scan.contains("grid")) << "not fitted: " << scan.value("grid_error", std::string("?"));
     const nlohmann::json& grid = scan.at("grid");
     std::printf("[mosaic-accuracy] %s: grid RMS %.1f um (max %.1f), %d features, lines %d+%d, track RMS %.1f um\n",
                 scan.at("region_id").get<std::string>().c_str(), grid.at("rms_um").get<double>(),
                 grid.at("max_um").get<double>(), grid.at("features").get<int>(), grid.at("lines_u").get<int>(),
                 grid.at("lines_v").get<int>(), scan.at("track").at("rms_um").get<double>());
-    EXPECT_EQ(scan.at("final_state").get<std::string>(), "DONE");
     EXPECT_GE(grid.at("lines_u").get<int>(), 2);
     EXPECT_GE(grid.at("lines_v").get<int>(), 2);
     EXPECT_GT(grid.at("features").get<int>(), 20);
