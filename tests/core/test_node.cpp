@@ -442,6 +442,29 @@ TEST_F(NodeTest, BadQosOverrideValueNamesTheKey) {
                ParameterError);
 }
 
+/// Blocks `node`'s executor with one job until release() (or destruction): samples published
+/// meanwhile wait in the readers, as behind a callback that stalls.
+class ExecutorStall {
+ public:
+  explicit ExecutorStall(Node& node) {
+    node.executor().post([released = released_] {
+      while (!released->load()) std::this_thread::sleep_for(1ms);
+    });
+  }
+  ~ExecutorStall() { release(); }
+  ExecutorStall(const ExecutorStall&) = delete;
+  ExecutorStall& operator=(const ExecutorStall&) = delete;
+  void release() { released_->store(true); }
+
+ private:
+  std::shared_ptr<std::atomic<bool>> released_ = std::make_shared<std::atomic<bool>>(false);
+};
+
+template <class... Endpoints>
+bool all_matched(const Endpoints&... endpoints) {
+  return wait_until([&] { return ((endpoints->matched_count() == 1) && ...); });
+}
+
 // A component stalled in one callback finds both topics' backlogs waiting; taking one sample
 // per job lets them interleave (taking a topic's whole backlog at once put every image ahead
 // of the poses that arrived beside them, and the mosaicker extrapolated stale poses).
@@ -461,20 +484,15 @@ TEST_F(NodeTest, BacklogsOfTwoTopicsInterleaveAfterAStall) {
       "/poses", deep, [&](const PoseStamped&, const MessageInfo&) { record('p'); });
   auto image_pub = talker.create_publisher<PoseStamped>("/images", deep);
   auto pose_pub = talker.create_publisher<PoseStamped>("/poses", deep);
-  ASSERT_TRUE(wait_until([&] { return images->matched_count() == 1 && poses->matched_count() == 1 &&
-                                      image_pub->matched_count() == 1 && pose_pub->matched_count() == 1; }));
+  ASSERT_TRUE(all_matched(images, poses, image_pub, pose_pub));
   listener.start();
   talker.start();
-
-  std::atomic<bool> release{false};
-  listener.executor().post([&] {
-    while (!release.load()) std::this_thread::sleep_for(1ms);
-  });
+  ExecutorStall stall(listener);
   constexpr int kEach = 20;
   for (int i = 0; i < kEach; ++i) ASSERT_TRUE(image_pub->publish(sample_pose(i)));
   for (int i = 0; i < kEach; ++i) ASSERT_TRUE(pose_pub->publish(sample_pose(i)));
   std::this_thread::sleep_for(500ms);  // both backlogs reach the readers while the stall lasts
-  release.store(true);
+  stall.release();
   ASSERT_TRUE(wait_until([&] {
     std::lock_guard<std::mutex> lock(order_mutex);
     return order.size() == 2U * kEach;
@@ -501,19 +519,15 @@ TEST_F(NodeTest, ACallbackCanTakeAnotherTopicsPendingSamplesFirst) {
   });
   auto pose_pub = talker.create_publisher<PoseStamped>("/poses", deep);
   auto image_pub = talker.create_publisher<PoseStamped>("/images", deep);
-  ASSERT_TRUE(wait_until([&] { return images->matched_count() == 1 && poses->matched_count() == 1 &&
-                                      image_pub->matched_count() == 1 && pose_pub->matched_count() == 1; }));
+  ASSERT_TRUE(all_matched(images, poses, image_pub, pose_pub));
   listener.start();
   talker.start();
-  std::atomic<bool> release{false};
-  listener.executor().post([&] {
-    while (!release.load()) std::this_thread::sleep_for(1ms);
-  });
+  ExecutorStall stall(listener);
   constexpr int kPoses = 5;
   for (int i = 0; i < kPoses; ++i) ASSERT_TRUE(pose_pub->publish(sample_pose(i)));
   ASSERT_TRUE(image_pub->publish(sample_pose(0)));
   std::this_thread::sleep_for(500ms);  // all reach the readers while the stall lasts
-  release.store(true);
+  stall.release();
   ASSERT_TRUE(wait_until([&] { return poses_at_image.load() >= 0; })) << "the image was not delivered";
   EXPECT_EQ(poses_at_image.load(), kPoses);
   ASSERT_TRUE(wait_until([&] { return poses_seen.load() == kPoses; }));
