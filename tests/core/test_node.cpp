@@ -495,7 +495,7 @@ TEST_F(NodeTest, BacklogsOfTwoTopicsInterleaveAfterAStall) {
   stall.release();
   ASSERT_TRUE(wait_until([&] {
     std::lock_guard<std::mutex> lock(order_mutex);
-    return order.size() == 2U * kEach;
+    return order.size() == static_cast<std::size_t>(2 * kEach);
   })) << "not every sample was delivered";
   std::lock_guard<std::mutex> lock(order_mutex);
   const std::string first_ten = order.substr(0, 10);
