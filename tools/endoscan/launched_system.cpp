@@ -56,20 +56,31 @@ std::string self_executable() {
   _exit(127);
 }
 
-// On SIGINT or SIGTERM to this process (on the signal thread, the main one still running):
-// the child's pid as started, reaped here or by the main thread (then waitpid fails: gone).
-void stop_on_signal(pid_t pid, double grace_s) {
-  kill(pid, SIGINT);
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(grace_s);
-  int wait_status = 0;
-  while (waitpid(pid, &wait_status, WNOHANG) == 0) {
-    if (std::chrono::steady_clock::now() > deadline) {
-      kill(-pid, SIGKILL);
-      waitpid(pid, &wait_status, 0);
-      return;
-    }
+constexpr int kStillRunning = -2;
+
+// Waits up to timeout_s for the child to exit: its exit code (as decode() gives it), -1 when it
+// is no longer ours to wait for (reaped by another thread), or kStillRunning.
+int reap_within(pid_t pid, double timeout_s) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  for (;;) {
+    int wait_status = 0;
+    const pid_t reaped = waitpid(pid, &wait_status, WNOHANG);
+    if (reaped == pid) return decode(wait_status);
+    if (reaped < 0) return -1;
+    if (std::chrono::steady_clock::now() > deadline) return kStillRunning;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+}
+
+// SIGINT, then SIGKILL to the group it leads (see exec_launch) after grace_s. Used by stop()
+// and, with the pid as started, on the signal thread when this process is interrupted.
+int interrupt_then_kill(pid_t pid, double grace_s) {
+  kill(pid, SIGINT);
+  const int code = reap_within(pid, grace_s);
+  if (code != kStillRunning) return code;
+  std::fprintf(stderr, "warning: the launch (pid %d) did not stop in %.0f s; killing it\n", static_cast<int>(pid), grace_s);
+  kill(-pid, SIGKILL);
+  return reap_within(pid, grace_s);
 }
 
 }  // namespace
@@ -92,7 +103,7 @@ core::Status LaunchedSystem::start(const std::string& launch_file, const std::st
   if (pid_ == 0) exec_launch(exe, launch_file, work_dir, log_path_);
   if (pid_ < 0) return core::Status::error("fork failed");
   const pid_t child = pid_;
-  shutdown_hook_ = core::add_shutdown_hook([child] { stop_on_signal(child, kSignalGraceS); });
+  shutdown_hook_ = core::add_shutdown_hook([child] { interrupt_then_kill(child, kSignalGraceS); });
   return core::Status::ok();
 }
 
@@ -105,24 +116,14 @@ bool LaunchedSystem::running() {
   return false;
 }
 
-bool LaunchedSystem::wait_exit(double timeout_s) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  while (running()) {
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return true;
-}
-
 int LaunchedSystem::stop(double grace_s) {
   if (shutdown_hook_ != 0) core::remove_shutdown_hook(shutdown_hook_);
   shutdown_hook_ = 0;
   if (!running()) return exit_code_;
-  kill(pid_, SIGINT);
-  if (wait_exit(grace_s)) return exit_code_;
-  std::fprintf(stderr, "warning: the launch (pid %d) did not stop in %.0f s; killing it\n", static_cast<int>(pid_), grace_s);
-  kill(-pid_, SIGKILL);  // the group this launch leads (see exec_launch), its processes with it
-  wait_exit(grace_s);
+  const int code = interrupt_then_kill(pid_, grace_s);
+  if (code == kStillRunning) return exit_code_;
+  exit_code_ = code;
+  pid_ = -1;
   return exit_code_;
 }
 

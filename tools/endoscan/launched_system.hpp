@@ -35,8 +35,6 @@ class LaunchedSystem {
   const std::string& log_path() const { return log_path_; }
 
  private:
-  bool wait_exit(double timeout_s);
-
   pid_t pid_ = -1;
   int shutdown_hook_ = 0;  ///< stops the child if this process is interrupted (0: none)
   int exit_code_ = -1;

@@ -58,19 +58,25 @@ const Params* ComponentHost::last_params() const {
   return instances_.empty() ? nullptr : &instances_.back().node->params();
 }
 
-void block_shutdown_signals() {
+namespace {
+
+sigset_t shutdown_signals() {
   sigset_t signals;
   sigemptyset(&signals);
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
+  return signals;
+}
+
+}  // namespace
+
+void block_shutdown_signals() {
+  const sigset_t signals = shutdown_signals();
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 }
 
 int wait_for_shutdown_signal(double timeout_s) {
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGTERM);
+  const sigset_t signals = shutdown_signals();
   if (timeout_s <= 0.0) {
     int signal_number = 0;
     sigwait(&signals, &signal_number);
@@ -94,14 +100,6 @@ struct ShutdownHooks {
 ShutdownHooks& shutdown_hooks() {
   static ShutdownHooks instance;
   return instance;
-}
-
-sigset_t shutdown_signals() {
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGTERM);
-  return signals;
 }
 
 void run_hooks_and_exit(int signal_number) {
