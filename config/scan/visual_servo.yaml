@@ -27,4 +27,5 @@ visual_servo:
     depth_measured_gain: 0.2           # per frame: the arm's measured insertion corrects the predicted depth (0: off)
     depth_jump_contrast_ratio: 0.7     # contrast below this fraction of the running one, twice: back off at once
     depth_dark_offset_dn: 6.0          # pCLE black level
+    depth_texture_scale_px: 8.0        # texture contrast against its local level at this scale (ink, holes left out)
     stats_period_s: 10.0

@@ -9,9 +9,14 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <random>
 #include <vector>
@@ -98,6 +103,44 @@ TEST(GridFit, AMisplacedHoleIsTheWorstFeatureAndShowsInTheHolesRms) {
   EXPECT_NEAR(fit.worst_xy_um.y(), 500.0, 5.0);
   EXPECT_GT(fit.hole_rms_um, 50.0);
   EXPECT_LT(fit.line_rms_um, 5.0);
+  // Each hole with its offset: the moved one 200 um off along x, the others where they belong.
+  ASSERT_FALSE(fit.holes_xy_residual_um.empty());
+  int moved = 0;
+  for (const auto& [xy, residual] : fit.holes_xy_residual_um) {
+    const bool is_moved = (xy - Eigen::Vector2d(700.0, 500.0)).norm() < 5.0;
+    moved += is_moved ? 1 : 0;
+    EXPECT_NEAR(std::abs(residual.x()), is_moved ? 200.0 : 0.0, 20.0) << xy.transpose();
+    EXPECT_LT(std::abs(residual.y()), 20.0) << xy.transpose();
+  }
+  EXPECT_EQ(moved, 1);
+}
+
+// `endoscan evaluate mosaic-accuracy --saved DIR`: the mosaics a mosaicker saved, fitted
+// without a scan; a folder without any is an error that says what to pass.
+TEST(SavedMosaics, EveryMosaicInTheFolderIsFitted) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("endoscan_saved_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  MosaicAccuracyResults empty;
+  const core::Status none = evaluate_saved_mosaics(dir.string(), 2.0, &empty);
+  ASSERT_FALSE(none);
+  EXPECT_NE(none.message().find("save_dir"), std::string::npos) << none.message();
+  for (const char* region : {"b", "a"}) {
+    ASSERT_TRUE(cv::imwrite((dir / ("mosaic_" + std::string(region) + ".png")).string(), SyntheticGrid{}.render()));
+    std::ofstream((dir / ("mosaic_" + std::string(region) + ".yaml")).string())
+        << "region_id: " << region << "\num_per_pixel: 0.8\nframe_count: 10\nframes_seen: 12\n";
+  }
+  MosaicAccuracyResults results;
+  ASSERT_TRUE(evaluate_saved_mosaics(dir.string(), 2.0, &results));
+  ASSERT_EQ(results.scans.size(), 2U);
+  EXPECT_EQ(results.scans[0].region_id, "a");
+  for (const MosaicScan& scan : results.scans) {
+    EXPECT_TRUE(scan.fitted) << scan.fit_message;
+    EXPECT_EQ(scan.frames_used, 10);
+  }
+  EXPECT_LT(results.grid_rms_um, 5.0);
+  EXPECT_NEAR(results.scans[1].centre_offset_um.norm(), 0.0, 2.0);  // the same image twice
+  std::filesystem::remove_all(dir);
 }
 
 // The mosaic 3 % too small, centred on a hole: two lines of each family 500 grid um either

@@ -277,14 +277,18 @@ void print_mosaic_accuracy(const MosaicAccuracyResults& results) {
   }
   std::printf("grid: RMS %.1f um, max %.1f um (paper: about 60 um; target <= 30 um)\n", results.grid_rms_um,
               results.grid_max_um);
+  if (results.repeat_scans == 0) return;  // saved mosaics: no track to compare
   std::printf("repeatability over %d scans: the imaged areas' true centres lie %.1f um from their mean (max %.1f), "
               "spread %.1f um (paper: 50-150 um)\n",
               results.repeat_scans, results.repeat_dev_um_mean, results.repeat_dev_um_max, results.repeat_spread_um);
 }
 
-int run_mosaic_accuracy_evaluation(const ScanEvaluationOptions& options, const std::string& json_path) {
+int run_mosaic_accuracy_evaluation(const ScanEvaluationOptions& options, const std::string& saved_dir,
+                                   const std::string& json_path) {
   MosaicAccuracyResults results;
-  if (core::Status s = evaluate_mosaic_accuracy(options, &results); !s) {
+  const core::Status s = saved_dir.empty() ? evaluate_mosaic_accuracy(options, &results)
+                                           : evaluate_saved_mosaics(saved_dir, options.width_mm, &results);
+  if (!s) {
     std::fprintf(stderr, "error: %s\n", s.message().c_str());
     return 2;
   }
@@ -299,9 +303,13 @@ void add_evaluate_mosaic_accuracy(CLI::App& parent, Action* action) {
       "mosaic-accuracy", "Raster mosaics of the grid phantom against its true layout (um), and their repeatability");
   add_scan_evaluation_options(cmd, options.get());
   cmd->add_option("--scans", options->scans, "Scans to the same target (separate regions)")->check(CLI::Range(1, 20));
+  auto saved_dir = std::make_shared<std::string>();
+  cmd->add_option("--saved", *saved_dir,
+                  "Fit the mosaic_*.png already in this folder (a mosaicker's save_dir) instead of scanning")
+      ->check(CLI::ExistingDirectory);
   cmd->add_option("--json", *json_path, "Write the results here as JSON");
-  cmd->callback([options, json_path, action] {
-    *action = [options, json_path] { return run_mosaic_accuracy_evaluation(*options, *json_path); };
+  cmd->callback([options, saved_dir, json_path, action] {
+    *action = [options, saved_dir, json_path] { return run_mosaic_accuracy_evaluation(*options, *saved_dir, *json_path); };
   });
 }
 

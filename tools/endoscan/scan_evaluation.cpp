@@ -408,6 +408,17 @@ ResidualStats residual_stats(const std::vector<LineFeature>& features, const Eig
   return stats;
 }
 
+// add_hole_features puts each hole's two coordinates side by side, X first.
+std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> hole_residuals(const std::vector<LineFeature>& features,
+                                                                      const Eigen::Vector4d& p) {
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> holes;
+  for (std::size_t i = 0; i + 1 < features.size(); ++i) {
+    if (!features[i].hole || !features[i].u_family) continue;
+    holes.emplace_back(features[i].xy_um, Eigen::Vector2d(residual_um(features[i], p), residual_um(features[i + 1], p)));
+  }
+  return holes;
+}
+
 int count_lines(const std::vector<LineFeature>& features, bool u_family) {
   std::vector<long> lines;
   for (const LineFeature& f : features) {
@@ -727,6 +738,14 @@ Eigen::Vector2d imaged_extent_mm(const cv::Mat& mosaic, double um_per_px) {
   return 1e-3 * um_per_px * Eigen::Vector2d(box.width, box.height);
 }
 
+nlohmann::json holes_json(const GridFit& f) {
+  nlohmann::json holes = nlohmann::json::array();
+  for (const auto& [xy, residual] : f.holes_xy_residual_um) {
+    holes.push_back({{"x_um", xy.x()}, {"y_um", xy.y()}, {"residual_um", {residual.x(), residual.y()}}});
+  }
+  return holes;
+}
+
 nlohmann::json fit_json(const GridFit& f) {
   return {{"rms_um", f.rms_um},
           {"max_um", f.max_um},
@@ -736,6 +755,7 @@ nlohmann::json fit_json(const GridFit& f) {
           {"worst", {{"x_um", f.worst_xy_um.x()}, {"y_um", f.worst_xy_um.y()}, {"hole", f.worst_is_hole}}},
           {"features", f.features},
           {"holes", f.holes},
+          {"hole_list", holes_json(f)},
           {"lines_u", f.lines_u},
           {"lines_v", f.lines_v},
           {"rotation_deg", f.rotation_deg},
@@ -878,6 +898,7 @@ core::Status fit_grid(const cv::Mat& mosaic, double um_per_px, const GridLayout&
   out->hole_rms_um = rigid_stats.hole_rms_um;
   out->worst_xy_um = rigid_stats.worst_xy_um;
   out->worst_is_hole = rigid_stats.worst_is_hole;
+  out->holes_xy_residual_um = hole_residuals(features, rigid);
   out->rotation_deg = std::atan2(rigid[1], rigid[0]) * 180.0 / kPi;
   out->translation_um = rigid.tail<2>();
   out->scale = std::hypot(similarity[0], similarity[1]);
@@ -978,6 +999,24 @@ core::Status evaluate_patterns(const ScanEvaluationOptions& options, PatternsRes
   return s;
 }
 
+// Pooled over the fitted mosaics, each weighted by its features.
+core::Status pool_grid_fits(MosaicAccuracyResults* out) {
+  Stats sq;
+  int features = 0;
+  for (const MosaicScan& scan : out->scans) {
+    if (!scan.fitted) continue;
+    sq.add(scan.fit.rms_um * scan.fit.rms_um * scan.fit.features);
+    features += scan.fit.features;
+    out->grid_max_um = std::max(out->grid_max_um, scan.fit.max_um);
+  }
+  out->grid_rms_um = features > 0 ? std::sqrt(sq.sum / features) : 0.0;
+  summarise_repeatability(out);
+  if (features > 0) return core::Status::ok();
+  std::string why;
+  for (const MosaicScan& scan : out->scans) why += "; " + scan.region_id + ": " + scan.fit_message;
+  return core::Status::error("no mosaic could be fitted to the grid" + why);
+}
+
 core::Status evaluate_mosaic_accuracy(const ScanEvaluationOptions& options, MosaicAccuracyResults* out) {
   WorkDir dir;
   LaunchedSystem system;
@@ -1006,20 +1045,27 @@ core::Status evaluate_mosaic_accuracy(const ScanEvaluationOptions& options, Mosa
   system.stop();  // the mosaicker saves the last region on the way down
   if (!s) return s;
   analyse_mosaics(dir.path + "/out/mosaics", GridLayout{}, options.width_mm, out);
-  Stats sq;
-  for (const MosaicScan& scan : out->scans) {
-    if (!scan.fitted) continue;
-    sq.add(scan.fit.rms_um * scan.fit.rms_um * scan.fit.features);
-    out->grid_max_um = std::max(out->grid_max_um, scan.fit.max_um);
+  return pool_grid_fits(out);
+}
+
+core::Status evaluate_saved_mosaics(const std::string& mosaic_dir, double width_mm, MosaicAccuracyResults* out) {
+  std::error_code ec;
+  std::vector<std::string> regions;
+  for (const auto& entry : std::filesystem::directory_iterator(mosaic_dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("mosaic_", 0) == 0 && entry.path().extension() == ".png") regions.push_back(entry.path().stem().string().substr(7));
   }
-  int features = 0;
-  for (const MosaicScan& scan : out->scans) features += scan.fitted ? scan.fit.features : 0;
-  out->grid_rms_um = features > 0 ? std::sqrt(sq.sum / features) : 0.0;
-  summarise_repeatability(out);
-  if (features > 0) return core::Status::ok();
-  std::string why;
-  for (const MosaicScan& scan : out->scans) why += "; " + scan.region_id + ": " + scan.fit_message;
-  return core::Status::error("no mosaic could be fitted to the grid" + why);
+  if (ec) return core::Status::error("cannot list '" + mosaic_dir + "': " + ec.message());
+  if (regions.empty()) return core::Status::error("no mosaic_*.png in '" + mosaic_dir + "': pass the mosaicker's save_dir");
+  std::sort(regions.begin(), regions.end());
+  for (const std::string& region : regions) {
+    MosaicScan scan;
+    scan.region_id = region;
+    scan.final_state = "saved";
+    out->scans.push_back(scan);
+  }
+  analyse_mosaics(mosaic_dir, GridLayout{}, width_mm, out);
+  return pool_grid_fits(out);
 }
 
 nlohmann::json patterns_json(const ScanEvaluationOptions& options, const PatternsResults& results) {

@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace endoscan::cli {
@@ -85,6 +86,9 @@ struct GridFit {
   Eigen::Vector2d worst_xy_um = Eigen::Vector2d::Zero();  ///< the largest residual's feature,
                                                           ///< um from the image's centre
   bool worst_is_hole = false;
+  /// Each whole hole found: its centroid (um from the image's centre) and its rigid-fit offset
+  /// from its true centre (um), the holes' part of rms_um one by one.
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> holes_xy_residual_um;
   double scale = 1.0;          ///< diagnostic: the free similarity's scale, grid um per mosaic um
   double free_rms_um = 0.0;    ///< diagnostic: that similarity's RMS (hides a scale error)
 };
@@ -181,6 +185,9 @@ struct MosaicAccuracyResults {
 };
 
 core::Status evaluate_mosaic_accuracy(const ScanEvaluationOptions& options, MosaicAccuracyResults* out);
+/// The grid fit of every mosaic_*.png (with its .yaml) already saved in `mosaic_dir`, without
+/// scanning: no track, so no repeatability. `width_mm` only words the message of a failed fit.
+core::Status evaluate_saved_mosaics(const std::string& mosaic_dir, double width_mm, MosaicAccuracyResults* out);
 nlohmann::json mosaic_accuracy_json(const ScanEvaluationOptions& options, const MosaicAccuracyResults& results);
 
 /// Repeatability: how far the tracked scans' imaged centres (`track.imaged_centre_um`) lie

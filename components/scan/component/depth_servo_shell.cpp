@@ -52,6 +52,11 @@ DepthServoShell::DepthServoShell(const core::Params& params) {
                                          core::Range{0.3, 0.98});
   quality_options_.dark_offset_dn = params.declare("depth_dark_offset_dn", quality_options_.dark_offset_dn,
                                                    "pCLE black level, DN", core::Range{0.0, 100.0});
+  quality_options_.texture_scale_px =
+      params.declare("depth_texture_scale_px", quality_options_.texture_scale_px,
+                     "The pCLE texture's contrast is taken against its local level at this Gaussian scale, px "
+                     "(structure as large as the view, such as ink lines or holes, is left out)",
+                     core::Range{4.0, 50.0});
   if (core::Status s = servo_.configure(o); !s) {
     throw core::ParameterError(params.node_name() + ": depth_*: " + s.message());
   }

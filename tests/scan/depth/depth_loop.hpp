@@ -48,6 +48,8 @@ struct LoopSetup {
   /// over approach_s, by no command of the servo's. The tip and its measured depth both move.
   double approach_m = 0.0;
   double approach_s = 0.1;
+  bool grid = false;                 ///< the grid phantom's texture instead of the kidney's
+  double heading_rad = 0.0;          ///< the line's direction on the tangent plane (from +x)
 };
 
 /// The plant of the previous tests: the tip where the servo says, each frame.
@@ -130,8 +132,8 @@ inline double lateral_at(const LoopSetup& s, double t_s) {
 
 inline LoopResult run_loop(const LoopSetup& setup, endoscan::scan::DepthServo& servo,
                            const endoscan::sim::Surface& surface) {
-  endoscan::sim::PcleRenderer renderer({}, surface, phantom_texture());
-  const ProbeLine line(surface, setup.x_m, setup.y_m, setup.tilt_rad, setup.standoff_m);
+  endoscan::sim::PcleRenderer renderer({}, surface, setup.grid ? grid_texture() : phantom_texture());
+  const ProbeLine line(surface, setup.x_m, setup.y_m, setup.tilt_rad, setup.standoff_m, setup.heading_rad);
   std::mt19937 rng(setup.seed);
   std::normal_distribution<double> jitter(0.0, setup.noise_um * 1e-6);
   const double dt = 1.0 / setup.rate_hz;

@@ -34,6 +34,16 @@ inline endoscan::sim::MicroTexture phantom_texture() {
   return endoscan::sim::MicroTexture(config);
 }
 
+/// The printed grid phantom (config/sim/grid_phantom.yaml): black ink lines every 1 mm, 0.1 mm
+/// wide, on fibrous paper, a 0.2 mm hole in each square's centre; lines at multiples of 1 mm
+/// of the tissue frame, holes at (i + 0.5, j + 0.5) mm.
+inline endoscan::sim::MicroTexture grid_texture() {
+  endoscan::sim::MicroTextureConfig config;
+  config.kind = endoscan::sim::TextureKind::grid;
+  config.seed = 1;
+  return endoscan::sim::MicroTexture(config);
+}
+
 /// A probe over the surface: at lateral position `s_m` along `direction` (the tangent plane at
 /// the start point), `depth_m` along z_D from a reference point `standoff_m` above the
 /// surface at the start (positive depth = deeper). z_D is the start normal tilted by

@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 
 namespace {
@@ -78,6 +79,28 @@ TEST(DepthClosedLoop, HoldsContactWhenTheArmMovesDeeperByItselfAtTheStart) {
     const depth_test::LoopResult r = depth_test::run_loop(setup, servo, surface);
     print("arm moving by itself", r);
     expect_contact_held(r, 0.85, 60.0);
+  }
+}
+
+// The grid phantom's ink lines and holes darken a frame by up to half, and its texture contrast
+// doubles and halves as they come and go: brightness and contrast the tissue's contact did not
+// change. Along a flat plate, through two holes and across two lines, and diagonally across
+// the lines' crossings, contact must hold as on tissue.
+TEST(DepthClosedLoop, HoldsContactAcrossTheGridsInkAndHoles) {
+  const auto surface = depth_test::phantom_surface(true);
+  for (double heading_deg : {0.0, 45.0}) {
+    for (std::uint32_t seed : {5U, 6U}) {
+      DepthServo servo = configured();
+      depth_test::LoopSetup setup;
+      setup.grid = true;
+      setup.x_m = 0.0003;
+      setup.y_m = heading_deg == 0.0 ? 0.0005 : 0.0003;
+      setup.heading_rad = heading_deg * std::acos(-1.0) / 180.0;
+      setup.seed = seed;
+      const depth_test::LoopResult r = depth_test::run_loop(setup, servo, surface);
+      print(heading_deg == 0.0 ? "grid, through the holes" : "grid, across the crossings", r);
+      expect_contact_held(r, 0.88, 60.0);
+    }
   }
 }
 

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 namespace {
@@ -88,6 +89,37 @@ TEST_F(FrameQualityOnPhantom, AdjacentFramesAgreeWhereAbsoluteLevelsDoNot) {
   EXPECT_LT(worst_ratio, 1.05);
 }
 
+// The grid phantom's ink and holes (0.04 and 0 against the paper's 0.4-1) take up to the whole
+// view and darken the frame in proportion, in full contact. The texture contrast is measured
+// against the local level, so that a dark area adds neither texture nor brightness: where the
+// frame keeps at least 40 % of its brightness it stays within 2x (1.8x measured; the whole-disc
+// standard deviation over the mean, the earlier measure, varied 6x: 0.21-1.24), and the depth
+// servo's contrast rules see the paper's fibres, not the ink's edges.
+TEST(FrameQualityOnGrid, TheContrastIsThePapersWithInkAndHolesInView) {
+  const auto surface = depth_test::phantom_surface(true);
+  endoscan::sim::PcleRenderer renderer({}, surface, depth_test::grid_texture());
+  for (const auto& [y_m, heading_rad] : {std::pair{0.0005, 0.0}, std::pair{0.0003, 0.25 * std::acos(-1.0)}}) {
+    const depth_test::ProbeLine line(surface, 0.0003, y_m, 0.0, 0.0, heading_rad);
+    std::vector<FrameQuality> along;
+    for (int k = 0; k <= 80; ++k) {  // 1 mm: through a hole's centre, or across a crossing
+      const auto pose = line.pose(k * 12.5e-6, 20e-6);
+      const cv::Mat frame = renderer.render(pose, line.velocity(1e-3, 0.0), static_cast<std::uint64_t>(k));
+      ASSERT_TRUE(measure_frame_quality(frame, FrameQualityOptions{}, &along.emplace_back()).is_ok());
+    }
+    const auto [dark, bright] = std::minmax_element(along.begin(), along.end(), [](const auto& a, const auto& b) {
+      return a.mean_dn < b.mean_dn;
+    });
+    EXPECT_LT(dark->mean_dn, 0.4 * bright->mean_dn);  // the structures did darken the view
+    double low = 1e9, high = 0.0;
+    for (const FrameQuality& q : along) {
+      if (q.mean_dn < 0.4 * bright->mean_dn) continue;
+      low = std::min(low, q.contrast);
+      high = std::max(high, q.contrast);
+    }
+    EXPECT_LT(high / low, 2.0) << "contrast " << low << "-" << high;
+  }
+}
+
 TEST(FrameQuality, RejectsBadFramesAndOptions) {
   FrameQuality q;
   q.mean_dn = 12.0;
@@ -103,6 +135,11 @@ TEST(FrameQuality, RejectsBadFramesAndOptions) {
   const auto status = measure_frame_quality(frame, bad, &q);
   ASSERT_FALSE(status.is_ok());
   EXPECT_NE(status.message().find("disc_fraction"), std::string::npos);
+  FrameQualityOptions inverted;
+  inverted.texture_scale_px = 2.5;  // within its range, but finer than the 3 px smoothing
+  const auto inverted_status = measure_frame_quality(frame, inverted, &q);
+  ASSERT_FALSE(inverted_status.is_ok());
+  EXPECT_NE(inverted_status.message().find("texture_scale_px"), std::string::npos);
   ASSERT_TRUE(measure_frame_quality(frame, {}, &q).is_ok());
   EXPECT_NEAR(q.mean_dn, 24.0, 1e-9);  // 30 DN minus the 6 DN black level
   EXPECT_NEAR(q.contrast, 0.0, 1e-6);

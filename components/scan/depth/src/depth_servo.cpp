@@ -31,6 +31,8 @@ constexpr double kGapFactor = 1.5;              // intervals this much longer: f
 constexpr double kPressureScaleUm = 100.0;      // squeezed contrast falls as exp(-excess / this)
 constexpr double kMinContrastRatio = 0.05;      // a flatter frame says no more (300 um excess)
 constexpr double kBrightFraction = 0.97;        // of the running brightness: fully pressed, not lifting off
+constexpr double kSteadyBrightness = 1.2;       // ... nor brightening as a dark structure leaves the view (1.1:
+                                                // tissue brightening 5 % a frame, against the lagging reference)
 constexpr int kCollapseFrames = 2;              // flagged frames in a row that mean over-pressure
 constexpr double kReferenceGain = 0.5;          // per frame: the texture changes by ~5 % a frame
 
@@ -217,16 +219,19 @@ void DepthServo::enter_pressure(double backoff_um, double dt_s) {
 
 // A bright frame whose texture contrast fell well under the running contrast of the frames
 // before it (adjacent frames agree to ~1 %), twice in a row: the tissue is squeezed now, which
-// the phase triple would say only several frames later. The reference follows the texture
-// along the line from the frames that are not flagged.
+// the phase triple would say only several frames later. Squeezing flattens the texture at the
+// same brightness; ink, a hole or a vessel coming into or out of the view moves the brightness
+// with the contrast, so only a frame as bright as the running brightness is flagged. The
+// reference follows the texture along the line from the frames that are not flagged.
 bool DepthServo::contrast_collapsed(const FrameQuality& quality) {
-  const bool bright = quality.mean_dn >= kBrightFraction * bright_ref_dn_;
-  if (contrast_ref_ > 0.0 && bright && quality.contrast < options_.jump_contrast_ratio * contrast_ref_) {
+  const bool first = contrast_ref_ <= 0.0;
+  const bool steady = !first && quality.mean_dn >= kBrightFraction * bright_ref_dn_ &&
+                      quality.mean_dn <= kSteadyBrightness * bright_ref_dn_;
+  if (steady && quality.contrast < options_.jump_contrast_ratio * contrast_ref_) {
     return ++collapse_count_ >= kCollapseFrames;
   }
   collapse_count_ = 0;
   if (quality.mean_dn < kMinContactDn * options_.detect_dn) return false;
-  const bool first = contrast_ref_ <= 0.0;
   contrast_ref_ = first ? quality.contrast : contrast_ref_ + kReferenceGain * (quality.contrast - contrast_ref_);
   bright_ref_dn_ = first ? quality.mean_dn : bright_ref_dn_ + kReferenceGain * (quality.mean_dn - bright_ref_dn_);
   return false;

@@ -36,6 +36,18 @@ cv::Mat disc_mask(cv::Size size, double fraction) {
   return mask;
 }
 
+// The band between the honeycomb's scale and the local level's: mean |fine - local| (DN).
+double texture_deviation_dn(const cv::Mat& mono8, const cv::Mat& mask, const FrameQualityOptions& options) {
+  cv::Mat fine;
+  mono8.convertTo(fine, CV_32F);
+  cv::GaussianBlur(fine, fine, cv::Size(0, 0), options.smoothing_px);
+  cv::Mat local;
+  cv::GaussianBlur(fine, local, cv::Size(0, 0), options.texture_scale_px);
+  cv::Mat deviation;
+  cv::absdiff(fine, local, deviation);
+  return cv::mean(deviation, mask)[0];
+}
+
 }  // namespace
 
 Status validate(const FrameQualityOptions& options) {
@@ -47,7 +59,17 @@ Status validate(const FrameQualityOptions& options) {
   if (Status s = check_range(kOwner, "disc_fraction", options.disc_fraction, 0.2, 1.0, ""); !s) {
     return s;
   }
-  return check_range(kOwner, "smoothing_px", options.smoothing_px, 0.5, 20.0, "px");
+  if (Status s = check_range(kOwner, "smoothing_px", options.smoothing_px, 0.5, 20.0, "px"); !s) {
+    return s;
+  }
+  if (Status s = check_range(kOwner, "texture_scale_px", options.texture_scale_px, 2.0, 50.0, "px"); !s) {
+    return s;
+  }
+  if (options.texture_scale_px <= options.smoothing_px) {
+    return Status::error("frame_quality: texture_scale_px (" + std::to_string(options.texture_scale_px) +
+                         ") must exceed smoothing_px (" + std::to_string(options.smoothing_px) + ")");
+  }
+  return Status::ok();
 }
 
 Status measure_frame_quality(const cv::Mat& mono8, const FrameQualityOptions& options,
@@ -61,14 +83,7 @@ Status measure_frame_quality(const cv::Mat& mono8, const FrameQualityOptions& op
   FrameQuality result;
   result.mean_dn = std::max(0.0, mean[0] - options.dark_offset_dn);
   result.stddev_dn = stddev[0];
-  if (result.mean_dn > kMinMeanForContrastDn) {
-    cv::Mat smooth;
-    mono8.convertTo(smooth, CV_32F);
-    cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), options.smoothing_px);
-    cv::Scalar smooth_mean, smooth_std;
-    cv::meanStdDev(smooth, smooth_mean, smooth_std, mask);
-    result.contrast = smooth_std[0] / result.mean_dn;
-  }
+  if (result.mean_dn > kMinMeanForContrastDn) result.contrast = texture_deviation_dn(mono8, mask, options) / result.mean_dn;
   *quality = result;
   return Status::ok();
 }

@@ -22,6 +22,12 @@ struct FrameQualityOptions {
   /// the fibre honeycomb and shot noise (core spacing ~3.5 px), which would otherwise count
   /// as texture and never flatten under pressure.
   double smoothing_px = 3.0;
+  /// Gaussian scale (pixels) of the local level the texture is measured against, default 8,
+  /// range 2-50: the contrast is that of the texture finer than this (fibres, cells), not of
+  /// structure as large as the view, such as a grid phantom's 0.1 mm ink lines and 0.2 mm holes
+  /// or a vessel, whose coming and going would otherwise double or halve it where the contact
+  /// did not change.
+  double texture_scale_px = 8.0;
 };
 
 /// Ok, or an error naming the field, its value and the allowed range.
@@ -32,8 +38,10 @@ struct FrameQuality {
   /// Mean above the black level (DN): the Lorentzian axial response times the tissue's
   /// brightness; ~0 out of contact.
   double mean_dn = 0.0;
-  /// Standard deviation over mean of the low-passed image: the tissue texture's contrast,
-  /// independent of the brightness; falls with over-pressure (and with defocus blur).
+  /// The fine texture's mean absolute deviation from its local level (the low-passed image
+  /// minus its texture_scale_px blur) over the mean brightness above the black level: the
+  /// tissue texture's contrast, independent of the brightness and of what share of the view is
+  /// dark; falls with over-pressure (and with defocus blur).
   double contrast = 0.0;
   /// Standard deviation of the raw frame over the disc (DN): noise-floor check.
   double stddev_dn = 0.0;
