@@ -8,6 +8,7 @@
 #   build/bin/endoscan topic echo /probe/marker_status
 #   build/bin/endoscan topic hz /pcle/image             (80 Hz, from the sim's frame server)
 #   build/bin/endoscan topic echo /mosaic/info          (the mosaic of /pcle/image, 5 Hz)
+#   build/bin/endoscan topic hz /fusion/cloud           (the mosaics on the surface, 1 Hz while they grow)
 #   build/bin/endoscan topic hz /surface/points   (latched: built once at start, and again
 #                                                  on each /surface/trigger or ScanRequest
 #                                                  with COMMAND_RECONSTRUCT)
@@ -35,6 +36,11 @@ processes:
       - component: mosaicker
         params: [../config/pcle/mosaicker.yaml, ../config/calib/probe_rotation.yaml]
         parameters: {save_dir: out/mosaics}  # relative to where the launch runs (tools/run.sh: the repository)
+  - name: fusion3d
+    components:
+      - component: fusion3d
+        params: ../config/fusion/fusion3d.yaml
+        parameters: {export_dir: out/fusion}  # fusion.ply and fusion.pcd on stop
   - name: scan
     components:
       - component: pose_filter

@@ -1,5 +1,6 @@
 add_subdirectory(core)
 add_subdirectory(demo)
+add_subdirectory(fusion)
 add_subdirectory(geometry)
 add_subdirectory(marker)
 add_subdirectory(pcle)

@@ -26,8 +26,7 @@ trap clean_shm EXIT
 
 step "release tests"
 clean_shm
-# target_check: a target the system does not yet meet in every run (see the README).
-ctest --preset default -j "$jobs" -LE target_check
+ctest --preset default -j "$jobs"
 
 if [ "$quick" -eq 1 ]; then exit 0; fi
 

@@ -6,6 +6,7 @@ add_executable(integration_tests ${test_sources})
 find_package(OpenCV REQUIRED COMPONENTS imgcodecs videoio)
 target_link_libraries(integration_tests PRIVATE endoscan_core endoscan_sim opencv_imgcodecs opencv_videoio endoscan_test_support
   endoscan_stereo_component endoscan_sim_component endoscan_marker_calibration endoscan_pose_msgs endoscan_pcle_mosaic endoscan_pcle_mosaicker_component
+  endoscan_fusion3d_component
   GTest::gtest_main endoscan_warnings)
 target_compile_definitions(integration_tests PRIVATE
   ENDOSCAN_EXE="$<TARGET_FILE:endoscan>"
@@ -37,11 +38,9 @@ gtest_discover_tests(integration_tests TEST_FILTER "CalibrateMarkerCli.*:Evaluat
 # not under ASan, like the other evaluations.
 gtest_discover_tests(integration_tests TEST_FILTER "EvaluatePatternsCli.*"
   PROPERTIES TIMEOUT 400 LABELS long_evaluation RUN_SERIAL TRUE)
-# Three raster scans of the grid phantom against the grid target (about 6 min), by itself.
-# Labelled target_check: the target is not yet met in every run (one run in three failed on
-# 2026-12-14), so the test command leaves it out until it holds; run it with
-# `ctest --preset default -L target_check`.
+# Three raster scans of the grid phantom against the grid target (about 5-6 min), by itself,
+# and not under ASan, like the other evaluations.
 gtest_discover_tests(integration_tests TEST_FILTER "EvaluateMosaicAccuracyCli.*"
-  PROPERTIES TIMEOUT 900 LABELS target_check RUN_SERIAL TRUE)
+  PROPERTIES TIMEOUT 900 LABELS long_evaluation RUN_SERIAL TRUE)
 gtest_discover_tests(integration_tests TEST_FILTER "Transports/*"
   PROPERTIES TIMEOUT 90 LABELS integration RUN_SERIAL TRUE)

@@ -67,3 +67,10 @@ if(TARGET endoscan_pcle_mosaic)
   target_compile_definitions(endoscan_bench_pcle_mosaic PRIVATE
     ENDOSCAN_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 endif()
+
+# 3-D fusion: a 2048 px mosaic laid onto the surface, from scratch and after it grew.
+if(TARGET endoscan_fusion)
+  add_executable(endoscan_bench_fusion bench_fusion.cpp)
+  target_link_libraries(endoscan_bench_fusion PRIVATE endoscan_fusion endoscan_sim benchmark::benchmark
+    endoscan_warnings)
+endif()

@@ -27,6 +27,8 @@ void add_stereo_command(CLI::App& app, Action* action);
 void add_evaluate_command(CLI::App& app, Action* action);
 /// `mosaic`: the offline mosaic and track of a directory of pCLE frames or a video.
 void add_mosaic_command(CLI::App& app, Action* action);
+/// `fuse`: saved mosaics laid onto a surface PLY, to PLY and PCD (fuse_command.cpp).
+void add_fuse_command(CLI::App& app, Action* action);
 void add_scan_command(CLI::App& app, Action* action);
 
 }  // namespace endoscan::cli

@@ -40,6 +40,7 @@ int main(int argc, char** argv) {
   endoscan::cli::add_stereo_command(app, &action);
   endoscan::cli::add_evaluate_command(app, &action);
   endoscan::cli::add_mosaic_command(app, &action);
+  endoscan::cli::add_fuse_command(app, &action);
   endoscan::cli::add_scan_command(app, &action);
   CLI11_PARSE(app, argc, argv);
   if (!log_level.empty() && !endoscan::core::set_log_level(log_level)) {

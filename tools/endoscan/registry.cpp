@@ -2,6 +2,7 @@
 
 #include "demo/listener.hpp"
 #include "demo/talker.hpp"
+#include "fusion3d_component.hpp"
 #include "marker_tracker_component.hpp"
 #include "mosaicker_component.hpp"
 #include "pcle_bridge_component.hpp"
@@ -34,6 +35,8 @@ const core::ComponentRegistry& component_registry() {
         "pcle_bridge", "endomicroscope frame server (TCP) -> /pcle/image, reconnecting with backoff"));
     components.add(core::make_component_info<pcle::MosaickerComponent>(
         "mosaicker", "pCLE mosaic: /pcle/image -> /mosaic/shift (80 Hz), /mosaic/image, /mosaic/info"));
+    components.add(core::make_component_info<fusion::Fusion3dComponent>(
+        "fusion3d", "mosaics laid onto the surface: /mosaic/image + /mosaic/info + /surface/points -> /fusion/cloud"));
     components.add(core::make_component_info<scan::PoseFilterComponent>(
         "pose_filter", "Kalman filter: /probe/camera_pose + /mosaic/shift -> /probe/pose (100 Hz, covariance)"));
     components.add(core::make_component_info<scan::TrajectoryPlannerComponent>(
