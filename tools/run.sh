@@ -3,7 +3,8 @@
 # (bringup/sim_one_box.yaml) and scans two regions of the kidney phantom autonomously, a
 # spiral and a raster, then stops. Results in out/: the mosaics (out/mosaics/*.png), the
 # planned and true trajectories (out/<region>_planned.csv, _tip.csv, _trajectory.png), an
-# accuracy summary per region (out/<region>_accuracy.yaml) and the launch's log.
+# accuracy summary per region (out/<region>_accuracy.yaml), the mosaics laid onto the surface
+# (out/fusion/fusion.ply and .pcd) and the launch's log.
 #   ./tools/run.sh              the two-region scan
 #   ./tools/run.sh --launch     only the launch, until Ctrl-C (scan with `endoscan scan`)
 set -euo pipefail
@@ -41,7 +42,7 @@ trap - EXIT
 
 echo
 echo "endoscan: results in $out/"
-ls -1 "$out" "$out/mosaics"
+ls -1 "$out" "$out/mosaics" "$out/fusion" 2> /dev/null || true
 for summary in "$out"/*_accuracy.yaml; do
   [[ -f "$summary" ]] && { echo "--- $summary"; cat "$summary"; }
 done

@@ -2,8 +2,8 @@
 // surface PLY (as `endoscan stereo --out-cloud` writes it) give fusion.ply and fusion.pcd; a
 // folder without mosaics and a mosaic without an origin pose say why.
 #include "child_process.hpp"
+#include "phantom_cloud.hpp"
 
-#include "endoscan/sim/surface.hpp"
 #include "endoscan/stereo/ply_writer.hpp"
 
 #include <gtest/gtest.h>
@@ -24,23 +24,8 @@ class FuseCli : public ::testing::Test {
     dir_ = fs::temp_directory_path() / ("endoscan_fuse_" + std::to_string(getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_ / "mosaics");
-    endoscan::sim::SurfaceConfig config;
-    config.seed = 1;
-    const endoscan::sim::Surface surface(config, endoscan::sim::Pose::Identity());
-    endoscan::stereo::SurfaceCloud cloud;
-    for (double x = -2e-3; x <= 2e-3; x += 0.2e-3) {
-      for (double y = -2e-3; y <= 2e-3; y += 0.2e-3) {
-        endoscan::stereo::SurfacePoint p;
-        p.x = static_cast<float>(x);
-        p.y = static_cast<float>(y);
-        p.z = static_cast<float>(surface.height(x, y));
-        const auto n = surface.normal(x, y);
-        p.normal_x = static_cast<float>(n.x());
-        p.normal_y = static_cast<float>(n.y());
-        p.normal_z = static_cast<float>(n.z());
-        cloud.points.push_back(p);
-      }
-    }
+    const endoscan::sim::Surface surface = endoscan::test::kidney_dome();
+    const endoscan::stereo::SurfaceCloud cloud = endoscan::test::sampled_surface(surface, 2e-3);
     ASSERT_TRUE(endoscan::stereo::write_ply((dir_ / "surface.ply").string(), cloud));
     top_m_ = surface.height(0.0, 0.0);
   }

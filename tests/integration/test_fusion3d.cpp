@@ -6,6 +6,7 @@
 // PLY and PCD.
 #include "child_process.hpp"
 #include "fusion3d_component.hpp"
+#include "phantom_cloud.hpp"
 #include "surface_msgs.hpp"
 
 #include "endoscan/core/node.hpp"
@@ -30,28 +31,10 @@ using endoscan_msgs::msg::MosaicInfo;
 constexpr double kWaitS = 20.0;
 constexpr int kSizePx = 120;
 
-endoscan::sim::Surface phantom() {
-  endoscan::sim::SurfaceConfig config;
-  config.seed = 1;
-  return endoscan::sim::Surface(config, endoscan::sim::Pose::Identity());
-}
+endoscan::sim::Surface phantom() { return endoscan::test::kidney_dome(); }
 
 sensor_msgs::msg::PointCloud2 surface_msg(const endoscan::sim::Surface& surface) {
-  endoscan::stereo::SurfaceCloud cloud;
-  for (double x = -3e-3; x <= 3e-3; x += 0.2e-3) {
-    for (double y = -3e-3; y <= 3e-3; y += 0.2e-3) {
-      endoscan::stereo::SurfacePoint p;
-      p.x = static_cast<float>(x);
-      p.y = static_cast<float>(y);
-      p.z = static_cast<float>(surface.height(x, y));
-      const auto n = surface.normal(x, y);
-      p.normal_x = static_cast<float>(n.x());
-      p.normal_y = static_cast<float>(n.y());
-      p.normal_z = static_cast<float>(n.z());
-      cloud.points.push_back(p);
-    }
-  }
-  return endoscan::stereo::to_point_cloud2(cloud, 1, "camera");
+  return endoscan::stereo::to_point_cloud2(endoscan::test::sampled_surface(surface, 3e-3), 1, "camera");
 }
 
 /// The probe touching the surface at (x, y), its axis along the inward normal.

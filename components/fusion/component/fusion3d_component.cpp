@@ -48,24 +48,8 @@ core::Status image_view(const sensor_msgs::msg::Image& msg, cv::Mat* out) {
 
 sensor_msgs::msg::PointCloud2 to_fused_cloud_msg(const std::vector<FusedPoint>& points, std::int64_t stamp_ns,
                                                  const std::string& frame_id) {
-  sensor_msgs::msg::PointCloud2 msg;
-  msg.header().stamp(core::to_time_msg(stamp_ns));
-  msg.header().frame_id(frame_id);
-  for (std::size_t i = 0; i < kFieldNames.size(); ++i) {
-    sensor_msgs::msg::PointField field;
-    field.name(kFieldNames[i]);
-    field.offset(static_cast<std::uint32_t>(i * sizeof(float)));
-    field.datatype(sensor_msgs::msg::PointField_Constants::FLOAT32);
-    field.count(1);
-    msg.fields().push_back(field);
-  }
-  msg.height(1);
-  msg.width(static_cast<std::uint32_t>(points.size()));
-  msg.is_bigendian(false);
-  msg.point_step(kPointStep);
-  msg.row_step(kPointStep * msg.width());
-  msg.is_dense(true);
-  msg.data().resize(static_cast<std::size_t>(msg.row_step()));
+  sensor_msgs::msg::PointCloud2 msg =
+      stereo::float_cloud_msg({kFieldNames.begin(), kFieldNames.end()}, points.size(), stamp_ns, frame_id);
   std::uint8_t* out = msg.data().data();
   for (const FusedPoint& p : points) {
     const std::array<float, 4> values{p.xyz.x(), p.xyz.y(), p.xyz.z(), static_cast<float>(p.intensity)};

@@ -45,26 +45,34 @@ float read_float(const std::uint8_t* point, int offset) {
 
 }  // namespace
 
-sensor_msgs::msg::PointCloud2 to_point_cloud2(const SurfaceCloud& cloud, std::int64_t stamp_ns,
-                                              const std::string& frame_id) {
+sensor_msgs::msg::PointCloud2 float_cloud_msg(const std::vector<std::string>& field_names, std::size_t points,
+                                              std::int64_t stamp_ns, const std::string& frame_id) {
   sensor_msgs::msg::PointCloud2 msg;
   msg.header().stamp(core::to_time_msg(stamp_ns));
   msg.header().frame_id(frame_id);
-  for (std::size_t i = 0; i < kFieldNames.size(); ++i) {
+  for (std::size_t i = 0; i < field_names.size(); ++i) {
     sensor_msgs::msg::PointField field;
-    field.name(kFieldNames[i]);
+    field.name(field_names[i]);
     field.offset(static_cast<std::uint32_t>(i * sizeof(float)));
     field.datatype(sensor_msgs::msg::PointField_Constants::FLOAT32);
     field.count(1);
     msg.fields().push_back(field);
   }
+  const auto point_step = static_cast<std::uint32_t>(field_names.size() * sizeof(float));
   msg.height(1);
-  msg.width(static_cast<std::uint32_t>(cloud.points.size()));
+  msg.width(static_cast<std::uint32_t>(points));
   msg.is_bigendian(false);
-  msg.point_step(kPointStep);
-  msg.row_step(kPointStep * msg.width());
+  msg.point_step(point_step);
+  msg.row_step(point_step * msg.width());
   msg.is_dense(true);
   msg.data().resize(static_cast<std::size_t>(msg.row_step()));
+  return msg;
+}
+
+sensor_msgs::msg::PointCloud2 to_point_cloud2(const SurfaceCloud& cloud, std::int64_t stamp_ns,
+                                              const std::string& frame_id) {
+  sensor_msgs::msg::PointCloud2 msg =
+      float_cloud_msg({kFieldNames.begin(), kFieldNames.end()}, cloud.points.size(), stamp_ns, frame_id);
   std::uint8_t* out = msg.data().data();
   for (const SurfacePoint& p : cloud.points) {
     const std::array<float, 7> values{p.x, p.y, p.z, p.normal_x, p.normal_y, p.normal_z, packed_rgb(p)};

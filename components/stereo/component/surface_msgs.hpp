@@ -9,10 +9,18 @@
 
 #include <endoscan/msgs.hpp>
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace endoscan::stereo {
+
+/// An unorganised, dense, little-endian PointCloud2 of `points` points whose fields are the
+/// float32 `field_names` in that order (4 bytes each), stamped, its data sized and zeroed:
+/// the layout every cloud we publish has; the caller fills data().
+sensor_msgs::msg::PointCloud2 float_cloud_msg(const std::vector<std::string>& field_names, std::size_t points,
+                                              std::int64_t stamp_ns, const std::string& frame_id);
 
 /// PointCloud2 with float32 fields x, y, z, normal_x, normal_y, normal_z and rgb (the colour
 /// packed as 0x00RRGGBB into the float's bits, PCL's and RViz's convention), 28 bytes a
