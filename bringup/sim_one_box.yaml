@@ -9,6 +9,7 @@
 #   build/bin/endoscan topic hz /pcle/image             (80 Hz, from the sim's frame server)
 #   build/bin/endoscan topic echo /mosaic/info          (the mosaic of /pcle/image, 5 Hz)
 #   build/bin/endoscan topic hz /fusion/cloud           (the mosaics on the surface, 1 Hz while they grow)
+# and in a browser at http://127.0.0.1:8080/ (the viewer: click the camera view to scan there).
 #   build/bin/endoscan topic hz /surface/points   (latched: built once at start, and again
 #                                                  on each /surface/trigger or ScanRequest
 #                                                  with COMMAND_RECONSTRUCT)
@@ -41,6 +42,10 @@ processes:
       - component: fusion3d
         params: ../config/fusion/fusion3d.yaml
         parameters: {export_dir: out/fusion}  # fusion.ply and fusion.pcd on stop
+  - name: viewer
+    components:
+      - component: viewer
+        params: ../config/viewer/viewer.yaml  # http://127.0.0.1:8080/ (address 0.0.0.0: the LAN)
   - name: scan
     components:
       - component: pose_filter

@@ -46,11 +46,12 @@ class WebServerTest : public ::testing::Test {
     std::ofstream(root_ / "index.html") << "<html>endoscan</html>";
     std::ofstream(root_ / "js" / "main.js") << "console.log(1);";
     std::ofstream(root_.string() + "_secret.txt") << "secret";
-    std::ofstream(root_ / "lib.js.src") << "export const three = 3;";
+    std::filesystem::create_directories(root_.string() + "_lib/build");
+    std::ofstream(root_.string() + "_lib/build/three.module.js") << "export const three = 3;";
     WebServerOptions options;
     options.port = 0;
     options.root_dir = root_.string();
-    options.mapped_files = {{"/three.module.js", (root_ / "lib.js.src").string()}};
+    options.mapped_dirs = {{"/three/", root_.string() + "_lib/"}};
     options.max_message_bytes = 1024;
     ASSERT_TRUE(server_.start(options, [this](const std::string& text) {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -62,6 +63,7 @@ class WebServerTest : public ::testing::Test {
     server_.stop();
     std::filesystem::remove_all(root_);
     std::filesystem::remove(root_.string() + "_secret.txt");
+    std::filesystem::remove_all(root_.string() + "_lib");
   }
 
   http::response<http::string_body> get(const std::string& target) {
@@ -110,7 +112,8 @@ TEST_F(WebServerTest, ServesThePageAndNothingOutsideItsFolder) {
   const auto js = get("/js/main.js?v=2");
   EXPECT_EQ(js.result(), http::status::ok);
   EXPECT_EQ(js[http::field::content_type], "text/javascript; charset=utf-8");
-  EXPECT_EQ(get("/three.module.js").body(), "export const three = 3;");
+  EXPECT_EQ(get("/three/build/three.module.js").body(), "export const three = 3;");
+  EXPECT_EQ(get("/three/../" + root_.filename().string() + "_secret.txt").result(), http::status::not_found);
   EXPECT_EQ(get("/missing.js").result(), http::status::not_found);
   const std::string escape = "/../" + root_.filename().string() + "_secret.txt";
   EXPECT_EQ(get(escape).result(), http::status::not_found);

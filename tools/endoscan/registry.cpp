@@ -12,6 +12,7 @@
 #include "stereo_camera_component.hpp"
 #include "stereo_reconstruction.hpp"
 #include "trajectory_planner_component.hpp"
+#include "viewer_component.hpp"
 #include "visual_servo_component.hpp"
 
 namespace endoscan::cli {
@@ -45,6 +46,8 @@ const core::ComponentRegistry& component_registry() {
         "visual_servo", "/servo/path + /probe/pose -> /PSM1/servo_cp through the safety supervisor"));
     components.add(core::make_component_info<scan::ScanExecutiveComponent>(
         "scan_executive", "the scan experiment: standby, global, local, return; /scan/status"));
+    components.add(core::make_component_info<viewer::ViewerComponent>(
+        "viewer", "web page: AR camera view, live mosaic, 3-D fusion, scan status; click to scan (default :8080)"));
     return components;
   }();
   return registry;

@@ -218,15 +218,12 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
 bool WebServer::Impl::file_for(const std::string& target, std::string* body, std::string* type) const {
   std::string path = target.substr(0, target.find('?'));
-  for (const auto& [url, file] : options.mapped_files) {
-    if (url == path) {
-      *type = content_type(file);
-      return read_file(file, body);
-    }
-  }
   if (path == "/") path = "/index.html";
   if (path.find("..") != std::string::npos || path.empty() || path.front() != '/') return false;
-  const std::filesystem::path file = std::filesystem::path(options.root_dir) / path.substr(1);
+  std::filesystem::path file = std::filesystem::path(options.root_dir) / path.substr(1);
+  for (const auto& [prefix, dir] : options.mapped_dirs) {
+    if (path.rfind(prefix, 0) == 0) file = std::filesystem::path(dir) / path.substr(prefix.size());
+  }
   *type = content_type(file.string());
   return std::filesystem::is_regular_file(file) && read_file(file, body);
 }

@@ -23,9 +23,9 @@ struct WebServerOptions {
   /// Folder the page's files are served from ("/" is its index.html). Paths with ".." or
   /// outside it are refused (404).
   std::string root_dir;
-  /// Extra files outside root_dir, by URL path (e.g. "/three.module.js" -> the npm package's
-  /// build), so that the page can load libraries installed elsewhere.
-  std::vector<std::pair<std::string, std::string>> mapped_files;
+  /// Extra folders outside root_dir, by URL prefix (e.g. "/three/" -> the npm package), so
+  /// that the page can load libraries installed elsewhere; ".." is refused there too.
+  std::vector<std::pair<std::string, std::string>> mapped_dirs;
   /// A browser message larger than this (bytes) closes that browser's socket, default 65536.
   std::size_t max_message_bytes = 65536;
 };
