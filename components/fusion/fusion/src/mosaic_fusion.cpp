@@ -9,8 +9,11 @@ namespace {
 
 constexpr double kMPerUm = 1e-6;
 
+// The two indices' low 32 bits side by side (unsigned: shifting a negative index is undefined).
 std::int64_t node_key(long i, long j) {
-  return (static_cast<std::int64_t>(i) << 32) ^ (static_cast<std::int64_t>(j) & 0xffffffffLL);
+  const auto hi = static_cast<std::uint64_t>(static_cast<std::uint32_t>(i));
+  const auto lo = static_cast<std::uint64_t>(static_cast<std::uint32_t>(j));
+  return static_cast<std::int64_t>((hi << 32U) | lo);
 }
 
 bool same_pose(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
