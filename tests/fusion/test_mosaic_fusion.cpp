@@ -37,8 +37,11 @@ std::vector<SurfaceSample> sample(const endoscan::sim::Surface& surface, double 
   std::mt19937 rng(3);
   std::normal_distribution<double> noise(0.0, noise_m);
   std::vector<SurfaceSample> samples;
-  for (double x = x0 - half_m; x <= x0 + half_m; x += kSpacingM) {
-    for (double y = y0 - half_m; y <= y0 + half_m; y += kSpacingM) {
+  const auto n = static_cast<int>(std::lround(half_m / kSpacingM));
+  for (int i = -n; i <= n; ++i) {
+    for (int j = -n; j <= n; ++j) {
+      const double x = x0 + kSpacingM * i;
+      const double y = y0 + kSpacingM * j;
       SurfaceSample s;
       s.point = Eigen::Vector3d(x, y, surface.height(x, y) + (noise_m > 0.0 ? noise(rng) : 0.0)).cast<float>();
       s.normal = surface.normal(x, y).cast<float>();

@@ -6,6 +6,8 @@
 #include "endoscan/sim/surface.hpp"
 #include "endoscan/stereo/surface_cloud.hpp"
 
+#include <cmath>
+
 namespace endoscan::test {
 
 inline endoscan::sim::Surface kidney_dome() {
@@ -17,8 +19,11 @@ inline endoscan::sim::Surface kidney_dome() {
 /// Samples of `surface` over [-half_m, half_m]^2, 0.2 mm apart.
 inline endoscan::stereo::SurfaceCloud sampled_surface(const endoscan::sim::Surface& surface, double half_m) {
   endoscan::stereo::SurfaceCloud cloud;
-  for (double x = -half_m; x <= half_m; x += 0.2e-3) {
-    for (double y = -half_m; y <= half_m; y += 0.2e-3) {
+  const auto n = static_cast<int>(std::lround(half_m / 0.2e-3));
+  for (int i = -n; i <= n; ++i) {
+    for (int j = -n; j <= n; ++j) {
+      const double x = 0.2e-3 * i;
+      const double y = 0.2e-3 * j;
       endoscan::stereo::SurfacePoint p;
       p.x = static_cast<float>(x);
       p.y = static_cast<float>(y);

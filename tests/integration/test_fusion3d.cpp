@@ -30,6 +30,7 @@ using Q = endoscan::core::QosProfile;
 using endoscan_msgs::msg::MosaicInfo;
 constexpr double kWaitS = 20.0;
 constexpr int kSizePx = 120;
+constexpr std::size_t kPixels = static_cast<std::size_t>(kSizePx) * kSizePx;
 
 endoscan::sim::Surface phantom() { return endoscan::test::kidney_dome(); }
 
@@ -60,7 +61,7 @@ Mosaic mosaic(const std::string& region, std::int64_t stamp_ns, const std::optio
   m.image.width(kSizePx);
   m.image.height(kSizePx);
   m.image.step(kSizePx);
-  m.image.data().assign(static_cast<std::size_t>(kSizePx * kSizePx), 100);
+  m.image.data().assign(kPixels, 100);
   m.info.header().stamp(endoscan::core::to_time_msg(stamp_ns));
   m.info.region_id(region);
   m.info.um_per_pixel(1.6);
@@ -154,7 +155,7 @@ TEST_F(Fusion3dComponentTest, MosaicsOnTheSurfaceBadOnesRefusedAndTheCloudSaved)
   EXPECT_EQ(clouds(), 0);
   surface_pub_->publish(surface_msg(surface));
   send(mosaic("r1", 20, touching_at(surface, 0.001, 0.0)));
-  const auto first = cloud_with(kSizePx * kSizePx);
+  const auto first = cloud_with(kPixels);
   ASSERT_TRUE(first) << "no /fusion/cloud with one point per mosaic pixel";
   EXPECT_EQ(first->header().frame_id(), "camera");
   ASSERT_EQ(first->point_step(), 16U);
@@ -176,10 +177,10 @@ TEST_F(Fusion3dComponentTest, MosaicsOnTheSurfaceBadOnesRefusedAndTheCloudSaved)
   {
     std::lock_guard<std::mutex> lock(mutex_);
     ASSERT_TRUE(cloud_);
-    EXPECT_EQ(cloud_->width(), static_cast<std::uint32_t>(kSizePx * kSizePx));
+    EXPECT_EQ(cloud_->width(), static_cast<std::uint32_t>(kPixels));
   }
   send(mosaic("r2", 60, touching_at(surface, -0.001, 0.0)));  // a second region
-  ASSERT_TRUE(cloud_with(2 * kSizePx * kSizePx)) << "the second region's points did not join the cloud";
+  ASSERT_TRUE(cloud_with(2 * kPixels)) << "the second region's points did not join the cloud";
   stop_component();
   EXPECT_TRUE(std::filesystem::exists(dir_ + "/fusion.ply"));
   EXPECT_TRUE(std::filesystem::exists(dir_ + "/fusion.pcd"));

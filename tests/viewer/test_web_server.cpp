@@ -53,6 +53,7 @@ class WebServerTest : public ::testing::Test {
     options.root_dir = root_.string();
     options.mapped_dirs = {{"/three/", root_.string() + "_lib/"}};
     options.max_message_bytes = 1024;
+    options.acknowledged_channels = {"camera"};
     ASSERT_TRUE(server_.start(options, [this](const std::string& text) {
       std::lock_guard<std::mutex> lock(mutex_);
       received_.push_back(text);
@@ -153,6 +154,26 @@ TEST_F(WebServerTest, ABrowserThatDoesNotReadGetsTheNewestFrameOnly) {
   EXPECT_LE(server_.stats().messages_sent, 3U);  // the one in flight, maybe one queued, the newest
 }
 
+// On an acknowledged channel the browser has one frame in flight: the next (the newest) comes
+// after its "ack:camera", so a slow browser's socket never holds a backlog of old frames.
+TEST_F(WebServerTest, AnAcknowledgedChannelWaitsForTheBrowsersAck) {
+  Browser b(server_.port());
+  ASSERT_TRUE(eventually([&] { return server_.browsers() == 1; }));
+  server_.broadcast("camera", std::make_shared<const std::string>("frame 1"), true);
+  EXPECT_EQ(b.read(), "frame 1");
+  for (int i = 2; i <= 5; ++i) server_.broadcast("camera", std::make_shared<const std::string>("frame " + std::to_string(i)), true);
+  server_.broadcast("status", std::make_shared<const std::string>("other channels go on"), false);
+  EXPECT_EQ(b.read(), "other channels go on");
+  ASSERT_TRUE(eventually([&] { return server_.stats().messages_replaced >= 3; }));
+  ASSERT_TRUE(eventually([&] { return server_.stats().messages_sent == 2U; }));  // frame 1 and the status
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_EQ(server_.stats().messages_sent, 2U);  // the camera waits for its ack
+  b.ws.text(true);
+  b.ws.write(net::buffer(std::string("ack:camera")));
+  EXPECT_EQ(b.read(), "frame 5");
+  EXPECT_TRUE(received().empty());  // the ack is the server's, not the handler's
+}
+
 TEST_F(WebServerTest, GarbageOrADisconnectEndsThatBrowserOnly) {
   {
     Browser gone(server_.port());
@@ -173,6 +194,7 @@ TEST_F(WebServerTest, GarbageOrADisconnectEndsThatBrowserOnly) {
     net::write(raw, net::buffer(std::string("\x16\x03\x01 not http\r\n\r\n")));
   }
   Browser fine(server_.port());
+  ASSERT_TRUE(eventually([&] { return server_.browsers() == 1; }));  // registered once accepted
   server_.broadcast("status", std::make_shared<const std::string>("still here"), false);
   EXPECT_EQ(fine.read(), "still here");
   EXPECT_EQ(get("/").result(), http::status::ok);

@@ -29,8 +29,10 @@ const endoscan::sim::Surface& phantom() {
 std::vector<endoscan::fusion::SurfaceSample> surface_samples() {
   const endoscan::sim::Surface& surface = phantom();
   std::vector<endoscan::fusion::SurfaceSample> samples;
-  for (double x = -5e-3; x <= 5e-3; x += 0.2e-3) {
-    for (double y = -5e-3; y <= 5e-3; y += 0.2e-3) {
+  for (int i = -25; i <= 25; ++i) {    // 0.2 mm apart over 10 mm
+    for (int j = -25; j <= 25; ++j) {
+      const double x = 0.2e-3 * i;
+      const double y = 0.2e-3 * j;
       endoscan::fusion::SurfaceSample s;
       s.point = Eigen::Vector3d(x, y, surface.height(x, y)).cast<float>();
       s.normal = surface.normal(x, y).cast<float>();
@@ -67,7 +69,7 @@ MosaicFusion configured(const benchmark::State& state) {
 
 void BM_FuseRegionFromScratch(benchmark::State& state) {
   const MosaicView view = region(0);
-  for (auto _ : state) {
+  while (state.KeepRunning()) {
     MosaicFusion fusion = configured(state);
     FusionUpdate update;
     if (!fusion.update(view, &update)) std::abort();
@@ -81,7 +83,7 @@ void BM_FuseRegionAfterItGrew(benchmark::State& state) {
   const MosaicView after = region(64);
   MosaicFusion fusion = configured(state);
   FusionUpdate update;
-  for (auto _ : state) {
+  while (state.KeepRunning()) {
     state.PauseTiming();
     fusion.clear();
     if (!fusion.update(before, &update)) std::abort();

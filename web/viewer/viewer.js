@@ -12,7 +12,7 @@ window.viewerState = state;  // for the browser tests
 const cameraCanvas = document.getElementById('camera');
 const mosaicCanvas = document.getElementById('mosaic');
 
-function drawJpeg(canvas, bytes, onDrawn) {
+function drawJpeg(canvas, bytes, onDrawn, onFailed) {
   const blob = new Blob([bytes], { type: 'image/jpeg' });
   createImageBitmap(blob).then((bitmap) => {
     if (canvas.width !== bitmap.width || canvas.height !== bitmap.height) {
@@ -22,19 +22,25 @@ function drawJpeg(canvas, bytes, onDrawn) {
     canvas.getContext('2d').drawImage(bitmap, 0, 0);
     bitmap.close();
     onDrawn();
-  }).catch(() => {});
+  }).catch(() => onFailed && onFailed());
 }
 
 // The 3-D scene: the surface in its colours, the fused mosaics in grey on top.
 const container = document.getElementById('scene');
-const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-renderer.setSize(container.clientWidth, container.clientHeight);
-container.appendChild(renderer.domElement);
+let renderer = null;  // without WebGL the 2-D views still work
+try {
+  renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+  renderer.setSize(container.clientWidth, container.clientHeight);
+  container.appendChild(renderer.domElement);
+} catch (e) {
+  container.textContent = `no WebGL in this browser: ${e.message}`;
+}
+state.webgl = renderer !== null;
 const scene = new THREE.Scene();
 const view = new THREE.PerspectiveCamera(50, container.clientWidth / container.clientHeight, 0.0001, 10);
 view.up.set(0, -1, 0);  // the camera frame: y down
 view.position.set(0, 0, 0);
-const controls = new OrbitControls(view, renderer.domElement);
+const controls = new OrbitControls(view, renderer ? renderer.domElement : container);
 const clouds = {};
 
 function setCloud(name, floats, size) {
@@ -65,7 +71,7 @@ function setCloud(name, floats, size) {
 function animate() {
   requestAnimationFrame(animate);
   controls.update();
-  renderer.render(scene, view);
+  if (renderer) renderer.render(scene, view);
 }
 animate();
 
@@ -75,12 +81,13 @@ function onBinary(buffer) {
   const payload = bytes.subarray(9);
   if (bytes[0] === CAMERA) {
     drawJpeg(cameraCanvas, payload, () => {
+      ack('camera');
       state.frames.camera++;
       state.paintDelayMs.push(Date.now() - stamp);
       if (state.paintDelayMs.length > 2000) state.paintDelayMs.shift();
-    });
+    }, () => ack('camera'));
   } else if (bytes[0] === MOSAIC) {
-    drawJpeg(mosaicCanvas, payload, () => state.frames.mosaic++);
+    drawJpeg(mosaicCanvas, payload, () => { ack('mosaic'); state.frames.mosaic++; }, () => ack('mosaic'));
   } else if (bytes[0] === FUSION || bytes[0] === SURFACE) {
     const floats = new Float32Array(buffer.slice(9));
     setCloud(bytes[0] === FUSION ? 'fusion' : 'surface', floats, bytes[0] === FUSION ? 0.00002 : 0.0002);
@@ -102,6 +109,10 @@ function onText(text) {
 }
 
 let socket = null;
+// One image of each kind in flight: the server sends the next (the newest) after this.
+function ack(channel) {
+  if (socket && socket.readyState === WebSocket.OPEN) socket.send(`ack:${channel}`);
+}
 function connect() {
   socket = new WebSocket(`ws://${location.host}/ws`);
   socket.binaryType = 'arraybuffer';

@@ -108,6 +108,7 @@ WebServerOptions ViewerComponent::declare_server(const core::Params& params) {
   const std::string three = params.declare("three_dir", web + "/node_modules/three",
                                            "three.js from npm (tools/setup.sh installs it)");
   o.mapped_dirs = {{"/three/", three + "/"}};
+  o.acknowledged_channels = {"camera", "mosaic"};  // the page acks each image once painted
   return o;
 }
 
@@ -170,7 +171,7 @@ void ViewerComponent::on_pcle(const sensor_msgs::msg::Image& msg) {
   if (!stereo::from_image_msg(msg, &frame) || frame.type() != CV_8UC1) return;
   std::lock_guard<std::mutex> lock(mutex_);
   pcle_ = frame;
-  pcle_stamp_ns_ = core::from_time_msg(msg.header().stamp());
+  pcle_stamp_ns_ = now_ns();  // the wall clock at arrival: the browser measures its paint delay from it
 }
 
 void ViewerComponent::on_mosaic(const sensor_msgs::msg::Image& msg) {

@@ -19,8 +19,8 @@
 namespace endoscan::viewer {
 
 /// Binary WebSocket messages start with one of these bytes, then a float64 (little-endian)
-/// stamp in ms since the epoch of the data's source (the pCLE frame, the mosaic), then the
-/// payload.
+/// stamp in ms since the epoch (for the camera view: the wall clock when the pCLE frame drawn
+/// on it arrived, so that the page can measure the delay to its paint), then the payload.
 enum class Channel : std::uint8_t { kCamera = 1, kMosaic = 2, kFusion = 3, kSurface = 4 };
 
 /// A thin shell around WebServer and overlay_on_plane(). It serves web_dir at address:port

@@ -70,6 +70,7 @@ try {
   await page.goto(url);
   const state = () => page.evaluate(() => window.viewerState);
   await until('the WebSocket live', async () => (await state()).connected, 20);
+  if (!(await state()).webgl) fail('no WebGL in headless chromium (the 3-D view needs it)');
   await until('camera (AR) frames painted', async () => (await state()).frames.camera >= 5, 60);
   await until('the surface in the 3-D view', async () => (await state()).points.surface > 1000, 90);
   fs.mkdirSync(artifacts, { recursive: true });

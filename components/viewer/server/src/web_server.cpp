@@ -7,7 +7,9 @@
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 
+#include <algorithm>
 #include <atomic>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -26,6 +28,7 @@ namespace net = boost::asio;
 using tcp = net::ip::tcp;
 
 constexpr auto kHttpTimeout = std::chrono::seconds(30);
+constexpr const char* kAck = "ack:";
 
 struct Pending {
   std::shared_ptr<const std::string> payload;
@@ -84,7 +87,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   WsSession(tcp::socket socket, WebServer::Impl* server)
       : ws_(std::move(socket)), server_(server) {}
 
-  void run(http::request<http::string_body> request) {
+  void run(const http::request<http::string_body>& request) {
     ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
     ws_.read_message_max(server_->options.max_message_bytes);
     ws_.async_accept(request, [self = shared_from_this()](beast::error_code ec) { self->on_accept(ec); });
@@ -115,17 +118,38 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       return server_->remove(shared_from_this(), !closed);
     }
     server_->count(&WebServerStats::messages_received);
-    if (ws_.got_text() && server_->on_message) server_->on_message(beast::buffers_to_string(buffer_.data()));
+    const std::string text = beast::buffers_to_string(buffer_.data());
     buffer_.consume(buffer_.size());
+    if (ws_.got_text() && text.rfind(kAck, 0) == 0) {
+      awaiting_ack_.erase(text.substr(std::strlen(kAck)));
+      if (!writing_) write_next();
+    } else if (ws_.got_text() && server_->on_message) {
+      server_->on_message(text);
+    }
     read();
   }
 
+  bool acknowledged(const std::string& channel) const {
+    const auto& list = server_->options.acknowledged_channels;
+    return std::find(list.begin(), list.end(), channel) != list.end();
+  }
+
   // The channels take turns (the map's order), so a busy one cannot starve the others.
-  void write_next() {
-    if (pending_.empty()) return;
+  // The first channel after the last one written, in the map's order, that may go now.
+  std::map<std::string, Pending>::iterator next_writable() {
     auto it = pending_.upper_bound(last_channel_);
-    if (it == pending_.end()) it = pending_.begin();
+    for (std::size_t tried = 0; tried < pending_.size(); ++tried, ++it) {
+      if (it == pending_.end()) it = pending_.begin();
+      if (awaiting_ack_.count(it->first) == 0) return it;
+    }
+    return pending_.end();
+  }
+
+  void write_next() {
+    const auto it = next_writable();
+    if (it == pending_.end()) return;
     last_channel_ = it->first;
+    if (acknowledged(it->first)) awaiting_ack_.insert(it->first);
     writing_message_ = it->second;
     pending_.erase(it);
     writing_ = true;
@@ -147,6 +171,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   beast::flat_buffer buffer_;
   std::map<std::string, Pending> pending_;
   std::string last_channel_;
+  std::set<std::string> awaiting_ack_;  ///< acknowledged channels with a message in flight
   Pending writing_message_;
   bool writing_ = false;
 };
@@ -172,7 +197,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     server_->count(&WebServerStats::http_requests);
     if (websocket::is_upgrade(request_) && request_.target() == "/ws") {
       stream_.expires_never();
-      std::make_shared<WsSession>(stream_.release_socket(), server_)->run(std::move(request_));
+      std::make_shared<WsSession>(stream_.release_socket(), server_)->run(request_);
       return;
     }
     respond();
@@ -308,7 +333,7 @@ WebServerStats WebServer::stats() const {
   return impl_->stats;
 }
 
-void WebServer::broadcast(const std::string& channel, std::shared_ptr<const std::string> payload, bool binary) {
+void WebServer::broadcast(const std::string& channel, const std::shared_ptr<const std::string>& payload, bool binary) {
   if (!impl_ || !payload) return;
   std::set<std::shared_ptr<WsSession>> sessions;
   {

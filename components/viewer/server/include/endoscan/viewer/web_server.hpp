@@ -28,6 +28,10 @@ struct WebServerOptions {
   std::vector<std::pair<std::string, std::string>> mapped_dirs;
   /// A browser message larger than this (bytes) closes that browser's socket, default 65536.
   std::size_t max_message_bytes = 65536;
+  /// Channels with one message in flight per browser: the next waits until the browser sends
+  /// the text "ack:<channel>" (consumed here, not passed on). Without it the socket's buffers
+  /// queue seconds of frames for a slow browser; default none.
+  std::vector<std::string> acknowledged_channels;
 };
 
 /// Counts since start, for the component's summary line.
@@ -43,7 +47,8 @@ struct WebServerStats {
 /// Serves the viewer's page and pushes live data to every connected browser over WebSocket
 /// ("/ws"). A message is sent on a named channel; each browser keeps at most one unsent
 /// message per channel, the newest, so a browser that cannot keep up gets fewer frames and
-/// never slows the caller: broadcast() only hands the message over and returns. Text the
+/// never slows the caller: broadcast() only hands the message over and returns; on an
+/// acknowledged channel a browser also has at most one message of it in flight. Text the
 /// browsers send comes to the handler on the server's thread. One thread runs all I/O; the
 /// public methods may be called from any thread. A browser that disconnects or sends garbage
 /// loses its own session only.
@@ -69,7 +74,7 @@ class WebServer {
 
   /// Sends `payload` to every connected browser on `channel` (binary or text frame),
   /// replacing an unsent message of that channel.
-  void broadcast(const std::string& channel, std::shared_ptr<const std::string> payload, bool binary);
+  void broadcast(const std::string& channel, const std::shared_ptr<const std::string>& payload, bool binary);
 
   /// The server's state, defined in the source (its sessions see it too).
   struct Impl;
