@@ -138,7 +138,14 @@ void ViewerComponent::subscribe() {
       "/scan/status", Q::default_profile(), [this](const endoscan_msgs::msg::ScanStatus& m) { on_status(m); }));
 }
 
+// Nobody looking (no browser, no AR subscriber): the images are not even converted, so the
+// viewer costs the rest of the system next to nothing.
+bool ViewerComponent::watched() const {
+  return server_.browsers() > 0 || ar_left_pub_->matched_count() > 0 || ar_right_pub_->matched_count() > 0;
+}
+
 void ViewerComponent::on_camera(const sensor_msgs::msg::Image& msg, CameraView* view) {
+  if (!watched()) return;
   cv::Mat image;
   if (!stereo::from_image_msg(msg, &image) || image.type() != CV_8UC3) return;
   std::lock_guard<std::mutex> lock(mutex_);
@@ -167,6 +174,7 @@ void ViewerComponent::on_marker(const geometry_msgs::msg::PoseStamped& msg) {
 }
 
 void ViewerComponent::on_pcle(const sensor_msgs::msg::Image& msg) {
+  if (!watched()) return;
   cv::Mat frame;
   if (!stereo::from_image_msg(msg, &frame) || frame.type() != CV_8UC1) return;
   std::lock_guard<std::mutex> lock(mutex_);
@@ -175,6 +183,7 @@ void ViewerComponent::on_pcle(const sensor_msgs::msg::Image& msg) {
 }
 
 void ViewerComponent::on_mosaic(const sensor_msgs::msg::Image& msg) {
+  if (!watched()) return;
   cv::Mat mosaic;
   if (!stereo::from_image_msg(msg, &mosaic) || mosaic.type() != CV_8UC1) return;
   std::lock_guard<std::mutex> lock(mutex_);

@@ -53,6 +53,7 @@ class ViewerComponent : public core::Component {
 
   WebServerOptions declare_server(const core::Params& params);
   void subscribe();
+  bool watched() const;
   void on_camera(const sensor_msgs::msg::Image& msg, CameraView* view);
   void on_camera_info(const sensor_msgs::msg::CameraInfo& msg, CameraView* view);
   void on_marker(const geometry_msgs::msg::PoseStamped& msg);
