@@ -1,6 +1,8 @@
 // `endoscan fuse`: the 3-D fusion offline, from the mosaics a mosaicker saved (PNG + YAML with
 // the origin pose) and a surface PLY (as `endoscan stereo` writes it), to PLY and PCD.
 #include "commands.hpp"
+#include "fusion3d_component.hpp"
+#include "scan_evaluation.hpp"
 
 #include "endoscan/fusion/cloud_files.hpp"
 #include "endoscan/fusion/mosaic_fusion.hpp"
@@ -59,27 +61,10 @@ core::Status load_saved_mosaic(const fs::path& png, fusion::MosaicView* view) {
   return core::Status::ok();
 }
 
-std::vector<fs::path> saved_mosaics(const std::string& dir) {
-  std::vector<fs::path> pngs;
-  std::error_code ec;
-  for (const auto& entry : fs::directory_iterator(dir, ec)) {
-    const std::string name = entry.path().filename().string();
-    if (name.rfind("mosaic_", 0) == 0 && entry.path().extension() == ".png") pngs.push_back(entry.path());
-  }
-  std::sort(pngs.begin(), pngs.end());
-  return pngs;
-}
-
 core::Status load_surface(const std::string& path, fusion::MosaicFusion* fusion) {
   stereo::SurfaceCloud cloud;
   if (core::Status s = stereo::read_ply(path, &cloud); !s) return s;
-  std::vector<fusion::SurfaceSample> samples;
-  for (const stereo::SurfacePoint& p : cloud.points) {
-    fusion::SurfaceSample s;
-    s.point = Eigen::Vector3f(p.x, p.y, p.z);
-    s.normal = Eigen::Vector3f(p.normal_x, p.normal_y, p.normal_z);
-    if (s.point.allFinite() && s.normal.allFinite() && s.normal.norm() > 0.5F) samples.push_back(s);
-  }
+  const std::vector<fusion::SurfaceSample> samples = fusion::surface_samples(cloud);
   std::printf("surface: %zu points from %s\n", samples.size(), path.c_str());
   return fusion->set_surface(samples);
 }
@@ -110,7 +95,8 @@ int run_fuse(const FuseCliOptions& o) {
   fusion::MosaicFusion fusion;
   if (core::Status s = fusion.configure(options); !s) return fail(s.message());
   if (core::Status s = load_surface(o.surface_ply, &fusion); !s) return fail(s.message());
-  const std::vector<fs::path> pngs = saved_mosaics(o.mosaics_dir);
+  std::vector<fs::path> pngs;
+  for (const std::string& region : saved_mosaic_regions(o.mosaics_dir)) pngs.push_back(fs::path(o.mosaics_dir) / ("mosaic_" + region + ".png"));
   if (pngs.empty()) return fail("no mosaic_*.png in " + o.mosaics_dir + ": pass a mosaicker's save_dir");
   if (fuse_regions(pngs, &fusion) == 0) return fail("no region could be laid onto the surface (see the warnings)");
   std::error_code ec;

@@ -1048,16 +1048,20 @@ core::Status evaluate_mosaic_accuracy(const ScanEvaluationOptions& options, Mosa
   return pool_grid_fits(out);
 }
 
-core::Status evaluate_saved_mosaics(const std::string& mosaic_dir, double width_mm, MosaicAccuracyResults* out) {
+std::vector<std::string> saved_mosaic_regions(const std::string& mosaic_dir) {
   std::error_code ec;
   std::vector<std::string> regions;
   for (const auto& entry : std::filesystem::directory_iterator(mosaic_dir, ec)) {
     const std::string name = entry.path().filename().string();
     if (name.rfind("mosaic_", 0) == 0 && entry.path().extension() == ".png") regions.push_back(entry.path().stem().string().substr(7));
   }
-  if (ec) return core::Status::error("cannot list '" + mosaic_dir + "': " + ec.message());
-  if (regions.empty()) return core::Status::error("no mosaic_*.png in '" + mosaic_dir + "': pass the mosaicker's save_dir");
   std::sort(regions.begin(), regions.end());
+  return regions;
+}
+
+core::Status evaluate_saved_mosaics(const std::string& mosaic_dir, double width_mm, MosaicAccuracyResults* out) {
+  const std::vector<std::string> regions = saved_mosaic_regions(mosaic_dir);
+  if (regions.empty()) return core::Status::error("no mosaic_*.png in '" + mosaic_dir + "': pass the mosaicker's save_dir");
   for (const std::string& region : regions) {
     MosaicScan scan;
     scan.region_id = region;

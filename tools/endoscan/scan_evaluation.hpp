@@ -185,6 +185,9 @@ struct MosaicAccuracyResults {
 };
 
 core::Status evaluate_mosaic_accuracy(const ScanEvaluationOptions& options, MosaicAccuracyResults* out);
+/// The region ids of the mosaic_<region>.png files in `mosaic_dir` (a mosaicker's save_dir),
+/// sorted; empty when there are none or the folder cannot be read.
+std::vector<std::string> saved_mosaic_regions(const std::string& mosaic_dir);
 /// The grid fit of every mosaic_*.png (with its .yaml) already saved in `mosaic_dir`, without
 /// scanning: no track, so no repeatability. `width_mm` only words the message of a failed fit.
 core::Status evaluate_saved_mosaics(const std::string& mosaic_dir, double width_mm, MosaicAccuracyResults* out);

@@ -17,20 +17,6 @@ using Q = core::QosProfile;
 constexpr std::uint32_t kPointStep = 4 * sizeof(float);
 constexpr std::array<const char*, 4> kFieldNames{"x", "y", "z", "intensity"};
 
-std::vector<SurfaceSample> to_samples(const stereo::SurfaceCloud& cloud) {
-  std::vector<SurfaceSample> samples;
-  samples.reserve(cloud.points.size());
-  for (const stereo::SurfacePoint& p : cloud.points) {
-    SurfaceSample s;
-    s.point = Eigen::Vector3f(p.x, p.y, p.z);
-    s.normal = Eigen::Vector3f(p.normal_x, p.normal_y, p.normal_z);
-    if (!s.point.allFinite() || !s.normal.allFinite() || s.normal.norm() < 0.5F) continue;
-    s.normal.normalize();
-    samples.push_back(s);
-  }
-  return samples;
-}
-
 /// The image's pixels as a view (no copy): mono8 only, rows of `step` bytes.
 core::Status image_view(const sensor_msgs::msg::Image& msg, cv::Mat* out) {
   const auto rows = static_cast<int>(msg.height());
@@ -45,6 +31,20 @@ core::Status image_view(const sensor_msgs::msg::Image& msg, cv::Mat* out) {
 }
 
 }  // namespace
+
+std::vector<SurfaceSample> surface_samples(const stereo::SurfaceCloud& cloud) {
+  std::vector<SurfaceSample> samples;
+  samples.reserve(cloud.points.size());
+  for (const stereo::SurfacePoint& p : cloud.points) {
+    SurfaceSample s;
+    s.point = Eigen::Vector3f(p.x, p.y, p.z);
+    s.normal = Eigen::Vector3f(p.normal_x, p.normal_y, p.normal_z);
+    if (!s.point.allFinite() || !s.normal.allFinite() || s.normal.norm() < 0.5F) continue;
+    s.normal.normalize();
+    samples.push_back(s);
+  }
+  return samples;
+}
 
 sensor_msgs::msg::PointCloud2 to_fused_cloud_msg(const std::vector<FusedPoint>& points, std::int64_t stamp_ns,
                                                  const std::string& frame_id) {
@@ -115,7 +115,7 @@ FusionOptions Fusion3dComponent::declare_options(const core::Params& params) con
 void Fusion3dComponent::on_surface(const sensor_msgs::msg::PointCloud2& msg) {
   stereo::SurfaceCloud cloud;
   core::Status s = stereo::from_point_cloud2(msg, &cloud);
-  if (s) s = fusion_.set_surface(to_samples(cloud));
+  if (s) s = fusion_.set_surface(surface_samples(cloud));
   if (!s) {
     node_.log().warn("/surface/points not usable: {}; the fusion waits for the next reconstruction", s.message());
     return;

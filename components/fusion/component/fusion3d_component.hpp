@@ -4,6 +4,7 @@
 
 #include "endoscan/core/component.hpp"
 #include "endoscan/fusion/mosaic_fusion.hpp"
+#include "endoscan/stereo/surface_cloud.hpp"
 
 #include <cstdint>
 #include <map>
@@ -66,6 +67,10 @@ class Fusion3dComponent : public core::Component {
   std::shared_ptr<core::Timer> publish_timer_;
   std::shared_ptr<core::Timer> stats_timer_;
 };
+
+/// The surface's points with a usable normal (finite, not zero), normals made unit: what the
+/// fusion lays mosaics onto, from /surface/points or a surface PLY.
+std::vector<SurfaceSample> surface_samples(const stereo::SurfaceCloud& cloud);
 
 /// The fused points as PointCloud2: float32 x, y, z, intensity (0-255), 16 bytes a point,
 /// little-endian, unorganised, dense.
