@@ -1,3 +1,4 @@
+add_subdirectory(bag)
 add_subdirectory(core)
 add_subdirectory(demo)
 add_subdirectory(fusion)
