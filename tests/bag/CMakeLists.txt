@@ -4,3 +4,16 @@ add_executable(mcap_tests test_mcap_writer.cpp test_mcap_reader.cpp test_bag_inf
 target_link_libraries(mcap_tests PRIVATE endoscan_mcap GTest::gtest_main endoscan_warnings)
 include(GoogleTest)
 gtest_discover_tests(mcap_tests PROPERTIES TIMEOUT 60 LABELS bag)
+
+# Recorder and player processes against this one, over shared memory and UDP; the files read
+# by the reference reader (node + web/node_modules, installed by tools/setup.sh).
+find_program(NODE_EXECUTABLE node)
+add_executable(bag_integration_tests test_recording.cpp)
+target_link_libraries(bag_integration_tests PRIVATE endoscan_core endoscan_mcap endoscan_test_support
+  nlohmann_json::nlohmann_json GTest::gtest_main endoscan_warnings)
+target_compile_definitions(bag_integration_tests PRIVATE
+  ENDOSCAN_EXE="$<TARGET_FILE:endoscan>"
+  NODE_EXE="${NODE_EXECUTABLE}"
+  ENDOSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(bag_integration_tests endoscan)
+gtest_discover_tests(bag_integration_tests PROPERTIES TIMEOUT 120 LABELS integration)

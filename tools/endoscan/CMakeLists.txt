@@ -3,14 +3,14 @@ add_library(endoscan_cli STATIC registry.cpp topic_tools.cpp commands.cpp sim_co
   calibrate_marker_command.cpp robot_session.cpp
   tracking_evaluation.cpp hand_eye_evaluation.cpp servo_evaluation.cpp mosaic_command.cpp
   scan_command.cpp scan_report.cpp scan_session.cpp probe_rotation.cpp calibrate_rotation_command.cpp
-  scan_evaluation.cpp launched_system.cpp fuse_command.cpp)
+  scan_evaluation.cpp launched_system.cpp fuse_command.cpp bag_commands.cpp)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 find_package(yaml-cpp REQUIRED)
 target_include_directories(endoscan_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(endoscan_cli PUBLIC endoscan_core endoscan_demo endoscan_sim_component
   endoscan_stereo_camera_component endoscan_stereo_component endoscan_stereo_calibration
   endoscan_marker_component endoscan_pcle_bridge_component endoscan_pcle_mosaicker_component endoscan_pcle_mosaic
-  endoscan_fusion3d_component endoscan_viewer_component
+  endoscan_fusion3d_component endoscan_viewer_component endoscan_bag_ros endoscan_bag_player
   endoscan_scan_pose_filter_component endoscan_scan_trajectory_planner_component
   endoscan_scan_visual_servo_component endoscan_scan_scan_executive_component
   opencv_imgcodecs opencv_videoio endoscan_marker_tracking endoscan_marker_calibration endoscan_pose_msgs

@@ -42,6 +42,9 @@ int main(int argc, char** argv) {
   endoscan::cli::add_mosaic_command(app, &action);
   endoscan::cli::add_fuse_command(app, &action);
   endoscan::cli::add_scan_command(app, &action);
+  endoscan::cli::add_record_command(app, &action);
+  endoscan::cli::add_play_command(app, &action);
+  endoscan::cli::add_bag_command(app, &action);
   CLI11_PARSE(app, argc, argv);
   if (!log_level.empty() && !endoscan::core::set_log_level(log_level)) {
     std::fprintf(stderr, "error: --log-level: unknown level '%s'\n", log_level.c_str());

@@ -7,6 +7,7 @@
 #include "mosaicker_component.hpp"
 #include "pcle_bridge_component.hpp"
 #include "pose_filter_component.hpp"
+#include "recorder_component.hpp"
 #include "scan_executive_component.hpp"
 #include "sim_component.hpp"
 #include "stereo_camera_component.hpp"
@@ -48,6 +49,8 @@ const core::ComponentRegistry& component_registry() {
         "scan_executive", "the scan experiment: standby, global, local, return; /scan/status"));
     components.add(core::make_component_info<viewer::ViewerComponent>(
         "viewer", "web page: AR camera view, live mosaic, 3-D fusion, scan status; click to scan (default :8080)"));
+    components.add(core::make_component_info<bag::RecorderComponent>(
+        "recorder", "any topics -> MCAP (ROS 2 profile), for endoscan play, ros2 bag, Foxglove"));
     return components;
   }();
   return registry;
