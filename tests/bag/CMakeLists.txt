@@ -17,3 +17,14 @@ target_compile_definitions(bag_integration_tests PRIVATE
   ENDOSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(bag_integration_tests endoscan)
 gtest_discover_tests(bag_integration_tests PROPERTIES TIMEOUT 120 LABELS integration)
+
+# A scan recorded live on the one-box system and replayed into a mosaicker (about 2 min): by
+# itself, and not under ASan (whole_system), like the other whole-system tests.
+find_package(yaml-cpp REQUIRED)
+add_executable(replay_tests test_replay_mosaic.cpp)
+target_link_libraries(replay_tests PRIVATE endoscan_core endoscan_test_support yaml-cpp GTest::gtest_main endoscan_warnings)
+target_compile_definitions(replay_tests PRIVATE
+  ENDOSCAN_EXE="$<TARGET_FILE:endoscan>"
+  ENDOSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(replay_tests endoscan)
+gtest_discover_tests(replay_tests PROPERTIES TIMEOUT 600 LABELS whole_system RUN_SERIAL TRUE)
