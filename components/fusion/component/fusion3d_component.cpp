@@ -32,6 +32,15 @@ core::Status image_view(const sensor_msgs::msg::Image& msg, cv::Mat* out) {
 
 }  // namespace
 
+core::Status mosaic_view(const sensor_msgs::msg::Image& image, const endoscan_msgs::msg::MosaicInfo& info,
+                         MosaicView* out) {
+  out->region_id = info.region_id();
+  out->um_per_px = info.um_per_pixel();
+  out->origin_px = cv::Point2d(info.origin_x_px(), info.origin_y_px());
+  out->origin_known = info.origin_pose_known() && geometry::from_pose_msg(info.origin_pose(), &out->T_camera_image);
+  return image_view(image, &out->image);
+}
+
 std::vector<SurfaceSample> surface_samples(const stereo::SurfaceCloud& cloud) {
   std::vector<SurfaceSample> samples;
   samples.reserve(cloud.points.size());
@@ -145,13 +154,9 @@ void Fusion3dComponent::fuse_pending() {
   for (const auto& [region_id, pair] : pending_) {
     const auto& [image, info] = pair;
     MosaicView view;
-    view.region_id = region_id;
-    view.um_per_px = info.um_per_pixel();
-    view.origin_px = cv::Point2d(info.origin_x_px(), info.origin_y_px());
-    view.origin_known = info.origin_pose_known() && geometry::from_pose_msg(info.origin_pose(), &view.T_camera_image);
     FusionUpdate update;
     const auto start = std::chrono::steady_clock::now();
-    core::Status s = image_view(image, &view.image);
+    core::Status s = mosaic_view(image, info, &view);
     if (s) s = fusion_.update(view, &update);
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     report(region_id, s, update);

@@ -68,6 +68,12 @@ class Fusion3dComponent : public core::Component {
   std::shared_ptr<core::Timer> stats_timer_;
 };
 
+/// A /mosaic/image with the /mosaic/info of its stamp as the fusion takes it: the image as a
+/// view of the message's pixels (mono8 only; the message must outlive the view), its scale,
+/// origin pixel and origin pose. Used live and by `endoscan fuse --recording`.
+core::Status mosaic_view(const sensor_msgs::msg::Image& image, const endoscan_msgs::msg::MosaicInfo& info,
+                         MosaicView* out);
+
 /// The surface's points with a usable normal (finite, not zero), normals made unit: what the
 /// fusion lays mosaics onto, from /surface/points or a surface PLY.
 std::vector<SurfaceSample> surface_samples(const stereo::SurfaceCloud& cloud);
