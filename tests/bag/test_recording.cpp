@@ -298,7 +298,8 @@ TEST_P(Recording, PlayRepublishesTheRecordedBytesWithTheirTimingAndDrivesTheCloc
         clock_ns = endoscan::core::from_time_msg(m.clock());
       });
   std::string output;
-  ASSERT_EQ(run({"play", file, "--rate", "2", "--topics", "/t/chatter"}, &output, 40.0), 0) << output;
+  // --delay: discovery over UDP under ASan can take longer than the default second to match.
+  ASSERT_EQ(run({"play", file, "--rate", "2", "--topics", "/t/chatter", "--delay", "3"}, &output, 40.0), 0) << output;
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   std::lock_guard<std::mutex> lock(mutex);
   ASSERT_EQ(heard.size(), static_cast<std::size_t>(kCount)) << output;

@@ -1,6 +1,6 @@
 // `endoscan record`, `endoscan play` and `endoscan bag info|recover`: rosbag2's verbs over
 // our MCAP writer and reader (components/bag).
-#include "commands.hpp"
+#include "bag_commands.hpp"
 #include "registry.hpp"
 
 #include "bag_player.hpp"

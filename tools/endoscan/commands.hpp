@@ -30,9 +30,5 @@ void add_mosaic_command(CLI::App& app, Action* action);
 /// `fuse`: saved mosaics laid onto a surface PLY, to PLY and PCD (fuse_command.cpp).
 void add_fuse_command(CLI::App& app, Action* action);
 void add_scan_command(CLI::App& app, Action* action);
-/// `record`, `play` and `bag info|recover` (bag_commands.cpp).
-void add_record_command(CLI::App& app, Action* action);
-void add_play_command(CLI::App& app, Action* action);
-void add_bag_command(CLI::App& app, Action* action);
 
 }  // namespace endoscan::cli

@@ -1,4 +1,5 @@
 // endoscan: the single command-line entry point (components, launch, topic tools).
+#include "bag_commands.hpp"
 #include "commands.hpp"
 
 #include "endoscan/core/host.hpp"

@@ -86,18 +86,26 @@ ViewerComponent::ViewerComponent(core::Node& node, const core::Params& params) :
   ar_right_pub_ = node.create_publisher<sensor_msgs::msg::Image>("/ar/right/image_raw", Q::sensor_data());
   request_pub_ = node.create_publisher<endoscan_msgs::msg::ScanRequest>("/scan/request", Q::default_profile());
   subscribe();
-  // Without the page the rest still runs (the AR topics): a second system on this machine,
-  // or a test beside a running one, must not stop for want of the port.
-  if (core::Status s = server_.start(server_options, [this](const std::string& text) { on_browser(text); }); !s) {
-    node.log().error("{}; the AR topics run, the page does not (set the viewer's port or address)", s.message());
-  } else {
-    node.log().info("viewer at http://{}:{}/ (serving {})", server_options.address, server_.port(), server_options.root_dir);
-  }
+  server_options_ = server_options;
   send_timer_ = node.create_timer(1.0 / camera_rate_hz, [this] { send_views(); });
   stats_timer_ = node.create_timer(stats_period_s, [this] { log_summary(); });
 }
 
 ViewerComponent::~ViewerComponent() { server_.stop(); }
+
+// On the first tick, not in the constructor: `endoscan run viewer --list-params` builds the
+// component without starting it and must not take the port from a running viewer.
+void ViewerComponent::start_server() {
+  server_started_ = true;
+  // Without the page the rest still runs (the AR topics): a second system on this machine,
+  // or a test beside a running one, must not stop for want of the port.
+  if (core::Status s = server_.start(server_options_, [this](const std::string& text) { on_browser(text); }); !s) {
+    node_.log().error("{}; the AR topics run, the page does not (set the viewer's port or address)", s.message());
+  } else {
+    node_.log().info("viewer at http://{}:{}/ (serving {})", server_options_.address, server_.port(),
+                     server_options_.root_dir);
+  }
+}
 
 WebServerOptions ViewerComponent::declare_server(const core::Params& params) {
   WebServerOptions o;
@@ -299,6 +307,7 @@ void ViewerComponent::send_jpeg(Channel channel, const cv::Mat& image, std::int6
 }
 
 void ViewerComponent::send_views() {
+  if (!server_started_) start_server();
   std::lock_guard<std::mutex> lock(mutex_);
   publish_ar(left_, *ar_left_pub_);
   publish_ar(right_, *ar_right_pub_);

@@ -63,6 +63,7 @@ class ViewerComponent : public core::Component {
   void on_status(const endoscan_msgs::msg::ScanStatus& msg);
   void on_browser(const std::string& text);
   core::Status pick_request(const std::string& text, endoscan_msgs::msg::ScanRequest* request);
+  void start_server();
   void send_views();
   cv::Mat overlaid(const CameraView& view) const;
   void publish_ar(const CameraView& view, core::Publisher<sensor_msgs::msg::Image>& pub);
@@ -98,6 +99,8 @@ class ViewerComponent : public core::Component {
   std::shared_ptr<core::Publisher<sensor_msgs::msg::Image>> ar_left_pub_, ar_right_pub_;
   std::shared_ptr<core::Publisher<endoscan_msgs::msg::ScanRequest>> request_pub_;
   std::vector<std::shared_ptr<void>> subscriptions_;
+  WebServerOptions server_options_;
+  bool server_started_ = false;
   std::shared_ptr<core::Timer> send_timer_;
   std::shared_ptr<core::Timer> stats_timer_;
 };
