@@ -35,12 +35,6 @@ std::string default_output_name() {
 RecorderComponent::RecorderComponent(core::Node& node, const core::Params& params) : node_(node) {
   declare_options(params);
   if (core::Status status = open_discovery(); !status) throw std::runtime_error(status.message());
-  if (core::Status status = writer_.open(output_, writer_options_); !status) {
-    throw std::runtime_error(status.message());
-  }
-  node_.log().info("recording {} to {} ({} chunks)",
-                   all_ ? std::string("every topic") : std::to_string(requested_.size()) + " topic(s)",
-                   output_, mcap_name(writer_options_.compression));
   tick_timer_ = node_.create_timer(0.25, [this] { on_tick(); });
 }
 
@@ -79,11 +73,26 @@ core::Status RecorderComponent::open_discovery() {
   return core::Context::create(options, &discovery_context_);
 }
 
+// On the first tick, not in the constructor: `endoscan run recorder --list-params` builds the
+// component without starting it and must not create a file.
+bool RecorderComponent::ensure_open() {
+  if (writer_.is_open() || failed_) return !failed_;
+  if (core::Status status = writer_.open(output_, writer_options_); !status) {
+    fail(status);
+    return false;
+  }
+  node_.log().info("recording {} to {} ({} chunks)",
+                   all_ ? std::string("every topic") : std::to_string(requested_.size()) + " topic(s)",
+                   output_, mcap_name(writer_options_.compression));
+  return true;
+}
+
 RecorderComponent::~RecorderComponent() {
   discovery_timer_.reset();
   tick_timer_.reset();
   topics_.clear();  // the readers go before their participant
   discovery_context_.reset();
+  if (!writer_.is_open()) return;
   const McapStatistics stats = writer_.statistics();
   const std::uint64_t bytes = writer_.bytes_written();
   if (core::Status status = writer_.close(); !status) {
@@ -100,7 +109,7 @@ bool RecorderComponent::wanted(const std::string& topic) const {
 }
 
 void RecorderComponent::discover() {
-  if (failed_) return;
+  if (!ensure_open()) return;
   for (const auto& [topic, types] : graph_.topics()) {
     if (topics_.count(topic) != 0 || skipped_.count(topic) != 0 || !wanted(topic)) continue;
     std::vector<core::EndpointInfo> publishers;
@@ -175,7 +184,7 @@ void RecorderComponent::on_message(std::uint16_t channel_id, const core::RawMess
 }
 
 void RecorderComponent::on_tick() {
-  if (failed_) return;
+  if (!ensure_open()) return;
   if (core::Status status = writer_.flush_if_due(static_cast<std::uint64_t>(wall_ns())); !status) {
     fail(status);
     return;
@@ -195,6 +204,10 @@ void RecorderComponent::log_progress() {
 void RecorderComponent::fail(const core::Status& status) {
   if (failed_) return;
   failed_ = true;
+  if (!writer_.is_open()) {
+    node_.log().error("not recording: {}. Choose another output (a writable folder)", status.message());
+    return;
+  }
   node_.log().error("recording stopped: {}. Free some space or record fewer topics, then start "
                     "again; the file so far is readable with endoscan bag info / bag recover",
                     status.message());

@@ -26,7 +26,8 @@ namespace endoscan::bag {
 /// was created before any component), and subscribed with a QoS every publisher matches;
 /// topics that appear later are picked up within `discovery_period_s`. A topic whose type
 /// has no built-in definition cannot be written as a ROS 2 bag and is skipped with a warning.
-/// The file is closed (summary and footer written) when the component is destroyed; a write
+/// The file is created when the component starts and closed (summary and footer written)
+/// when it is destroyed; a write
 /// error (a full disk) stops recording with an error log, leaving a file `endoscan bag
 /// recover` can read.
 class RecorderComponent : public core::Component {
@@ -44,6 +45,7 @@ class RecorderComponent : public core::Component {
 
   void declare_options(const core::Params& params);
   core::Status open_discovery();
+  bool ensure_open();
   void discover();
   void subscribe(const std::string& topic, const std::vector<core::EndpointInfo>& publishers);
   core::Status add_channel(const std::string& topic, const std::string& type,
