@@ -1,4 +1,5 @@
 add_subdirectory(endoscan)
+add_subdirectory(lossy_wire)
 if(ENDOSCAN_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()

@@ -4,12 +4,12 @@
 // target off the tissue, one out of reach, /safety/stop mid-scan (the mosaic so far kept), a
 // PSM fault.
 #include "child_process.hpp"
+#include "launch_file.hpp"
 
 #include "endoscan/core/graph.hpp"
 #include "endoscan/core/node.hpp"
 
 #include <gtest/gtest.h>
-#include <yaml-cpp/yaml.h>
 
 #include <atomic>
 #include <filesystem>
@@ -29,24 +29,10 @@ using endoscan::test::ChildProcess;
 /// saved beside the file.
 std::string test_launch_file(const std::string& path) {
   const std::string port = std::to_string(20000 + (getpid() * 7 + endoscan::test::random_domain_id()) % 20000);
-  const std::string bringup = std::string(ENDOSCAN_SOURCE_DIR) + "/bringup/";
-  YAML::Node launch = YAML::LoadFile(bringup + "sim_one_box.yaml");
-  for (YAML::Node process : launch["processes"]) {
-    for (YAML::Node component : process["components"]) {
-      YAML::Node params = component["params"];
-      if (params && params.IsSequence()) {
-        for (std::size_t i = 0; i < params.size(); ++i) params[i] = bringup + params[i].as<std::string>();
-      } else if (params) {
-        component["params"] = bringup + params.as<std::string>();
-      }
-      const std::string name = component["component"].as<std::string>();
-      if (name == "sim") component["parameters"]["pcle.port"] = port;
-      if (name == "pcle_bridge") component["parameters"]["port"] = port;
-      if (name == "mosaicker") component["parameters"]["save_dir"] = path + ".mosaics";
-    }
-  }
-  std::ofstream(path) << launch;
-  return path;
+  return endoscan::test::write_launch_file(std::string(ENDOSCAN_SOURCE_DIR) + "/bringup/sim_one_box.yaml", path,
+                                           {{"sim", {{"pcle.port", port}}},
+                                            {"pcle_bridge", {{"port", port}}},
+                                            {"mosaicker", {{"save_dir", path + ".mosaics"}}}});
 }
 
 TEST(OneBox, SurfaceIsBuiltAtStartAndNothingReadsTheGroundTruth) {
