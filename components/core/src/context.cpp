@@ -23,6 +23,7 @@ namespace {
 constexpr int kMaxDomainId = 232;
 // Unicast discovery probes this many participant ids per peer (one per process).
 constexpr std::uint32_t kInitialPeersRange = 32;
+constexpr std::uint32_t kHeartbeatPeriodNs = 100U * 1000U * 1000U;  // see to_writer_qos()
 
 std::vector<std::string> split(const std::string& text, char separator) {
   std::vector<std::string> items;
@@ -227,6 +228,12 @@ dds::DataWriterQos to_writer_qos(const QosProfile& qos) {
   dds::DataWriterQos writer = dds::DATAWRITER_QOS_DEFAULT;
   apply_profile(qos, &writer);
   writer.publish_mode().kind = dds::SYNCHRONOUS_PUBLISH_MODE;
+  // A reliable sample whose packet was lost is resent once a heartbeat tells the reader it
+  // is missing. Fast DDS's default period, 3 s, delayed 2 % of /mosaic/shift by up to 3.4 s on
+  // the virtual LAN at 2 % loss, past the pose filter's 0.5 s window; 100 ms bounds that at the
+  // cost of a few dozen bytes per writer and period. Heartbeats are not part of matching, so
+  // ROS 2 peers with the default are unaffected.
+  writer.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, kHeartbeatPeriodNs);
   return writer;
 }
 
