@@ -31,6 +31,17 @@ stop_launch() {
   fi
 }
 trap stop_launch EXIT
+# The viewer logs its address once it serves (its port may be taken: then it says so).
+for _ in $(seq 1 60); do
+  viewer=$(grep -oE 'viewer at http://[^ ]+' "$out/launch.log" | head -1 || true)
+  if [[ -n "$viewer" ]]; then break; fi
+  sleep 0.5
+done
+if [[ -n "$viewer" ]]; then
+  echo "endoscan: ${viewer} (open it in a browser to watch the scan, or click the camera view to pick a region)"
+else
+  echo "endoscan: the viewer is not serving (see $out/launch.log; its port is set in config/viewer/viewer.yaml)"
+fi
 
 status=0
 echo "endoscan: region r1, spiral (the executive first homes the arm and waits for the surface)"

@@ -73,7 +73,11 @@ TEST_P(ReaderRoundTrip, GivesBackEveryMessageSchemaChannelAndTheStatistics) {
 
 INSTANTIATE_TEST_SUITE_P(Compressions, ReaderRoundTrip,
                          ::testing::Values(ChunkCompression::kNone, ChunkCompression::kLz4,
-                                           ChunkCompression::kZstd));
+                                           ChunkCompression::kZstd),
+                         [](const auto& info) {
+                           const std::string name = mcap_name(info.param);
+                           return name.empty() ? std::string("none") : name;
+                         });
 
 TEST(McapReader, ACutOffFileGivesEveryCompleteChunkThenSaysWhereItStops) {
   TempDir dir;
@@ -140,7 +144,7 @@ TEST(McapReader, AFileThatIsNotMcapIsSaidToBeSo) {
   ASSERT_FALSE(status.is_ok());
   EXPECT_NE(status.message().find("is not an MCAP file"), std::string::npos) << status.message();
   const std::string empty = dir.file("empty.mcap");
-  std::ofstream{empty};
+  { std::ofstream touch(empty); }
   EXPECT_FALSE(McapReader().open(empty).is_ok());
   EXPECT_FALSE(McapReader().open(dir.file("missing.mcap")).is_ok());
 }

@@ -13,6 +13,7 @@
 
 #include <atomic>
 #include <csignal>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -34,7 +35,7 @@ struct TransportCase {
 void PrintTo(const TransportCase& transport, std::ostream* out) { *out << transport.name; }
 
 std::string temp_dir() {
-  const std::string dir = std::filesystem::temp_directory_path() / ("endoscan_recording_" + std::to_string(getpid()) + "_" +
+  std::string dir = std::filesystem::temp_directory_path() / ("endoscan_recording_" + std::to_string(getpid()) + "_" +
                           ::testing::UnitTest::GetInstance()->current_test_info()->name());
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
@@ -254,6 +255,7 @@ TEST_P(Recording, AKilledRecorderLosesAtMostItsLastChunkAndRecoverMakesAWholeFil
   const json read = reference_read(fixed);
   ASSERT_FALSE(read.empty());
   const auto values = messages_on(read, "/t/chatter");
+  std::printf("[recording] killed after %d messages at %d Hz: %zu recovered\n", kCount, kRateHz, values.size());
   // At most the chunk in memory is lost: 0.2 s of messages, plus the writes in flight.
   EXPECT_GE(static_cast<int>(values.size()), kCount - kRateHz / 5 - 10) << recover;
   for (std::size_t i = 0; i < values.size(); ++i) {

@@ -61,6 +61,13 @@ class FuseCli : public ::testing::Test {
     return rc;
   }
 
+  void expect_fused_files(int points) const {
+    std::ifstream ply(dir_ / "out" / "fusion.ply");
+    std::string header((std::istreambuf_iterator<char>(ply)), std::istreambuf_iterator<char>());
+    EXPECT_NE(header.find("element vertex " + std::to_string(points)), std::string::npos);
+    EXPECT_TRUE(fs::exists(dir_ / "out" / "fusion.pcd"));
+  }
+
   fs::path dir_;
   double top_m_ = 0.0;
 };
@@ -135,10 +142,7 @@ TEST_F(FuseCli, SavedMosaicsOnASurfaceGiveThePlyAndPcd) {
   EXPECT_NE(output.find("r1"), std::string::npos) << output;
   EXPECT_NE(output.find("8000 points"), std::string::npos) << output;
   EXPECT_NE(output.find("no origin pose"), std::string::npos) << output;
-  std::ifstream ply(dir_ / "out" / "fusion.ply");
-  std::string header((std::istreambuf_iterator<char>(ply)), std::istreambuf_iterator<char>());
-  EXPECT_NE(header.find("element vertex 8000"), std::string::npos);
-  EXPECT_TRUE(fs::exists(dir_ / "out" / "fusion.pcd"));
+  expect_fused_files(8000);
 }
 
 TEST_F(FuseCli, NoMosaicsOrNoneOnTheSurfaceIsAnErrorThatSaysWhy) {
@@ -162,10 +166,7 @@ TEST_F(RecordedFusion, ARecordingOfTheMosaicsAndTheSurfaceGivesThePlyAndPcd) {
   EXPECT_NE(output.find("surface: "), std::string::npos) << output;
   EXPECT_NE(output.find("8000 points"), std::string::npos) << output;
   EXPECT_NE(output.find("no origin pose"), std::string::npos) << output;
-  std::ifstream ply(dir_ / "out" / "fusion.ply");
-  std::string header((std::istreambuf_iterator<char>(ply)), std::istreambuf_iterator<char>());
-  EXPECT_NE(header.find("element vertex 8000"), std::string::npos);
-  EXPECT_TRUE(fs::exists(dir_ / "out" / "fusion.pcd"));
+  expect_fused_files(8000);
 }
 
 TEST_F(RecordedFusion, ARecordingWithoutASurfaceSaysToRecordItOrGiveAPly) {

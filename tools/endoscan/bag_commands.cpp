@@ -4,6 +4,7 @@
 #include "registry.hpp"
 
 #include "bag_player.hpp"
+#include "recorder_component.hpp"
 #include "endoscan/bag/bag_info.hpp"
 #include "endoscan/core/clock.hpp"
 #include "endoscan/core/host.hpp"
@@ -11,7 +12,6 @@
 
 #include <atomic>
 #include <cstdio>
-#include <ctime>
 #include <thread>
 
 namespace endoscan::cli {
@@ -32,15 +32,6 @@ std::string yaml_string_list(const std::vector<std::string>& items) {
   std::string text = "[";
   for (const auto& item : items) text += (text.size() > 1 ? ", \"" : "\"") + item + "\"";
   return text + "]";
-}
-
-std::string default_bag_name() {
-  const std::time_t now = std::time(nullptr);
-  std::tm local{};
-  localtime_r(&now, &local);
-  char name[64];
-  std::strftime(name, sizeof name, "endoscan_%Y_%m_%d-%H_%M_%S.mcap", &local);
-  return name;
 }
 
 // sigtimedwait returns early when another signal interrupts it: wait out the whole duration.
@@ -94,7 +85,7 @@ int record(RecordOptions options) {
     core::logger("record")->error("name the topics to record, or --all");
     return 2;
   }
-  if (options.output.empty()) options.output = default_bag_name();
+  if (options.output.empty()) options.output = bag::default_recording_name();
   core::ComponentSpec spec;
   spec.component = "recorder";
   spec.param_files = options.param_files;

@@ -20,8 +20,9 @@ std::int64_t wall_ns() {
       .count();
 }
 
-// rosbag2's default name, for a file: endoscan_YYYY_MM_DD-HH_MM_SS.mcap in the working directory.
-std::string default_output_name() {
+}  // namespace
+
+std::string default_recording_name() {
   const std::time_t now = std::time(nullptr);
   std::tm local{};
   localtime_r(&now, &local);
@@ -29,8 +30,6 @@ std::string default_output_name() {
   std::strftime(name, sizeof name, "endoscan_%Y_%m_%d-%H_%M_%S.mcap", &local);
   return name;
 }
-
-}  // namespace
 
 RecorderComponent::RecorderComponent(core::Node& node, const core::Params& params) : node_(node) {
   declare_options(params);
@@ -40,7 +39,7 @@ RecorderComponent::RecorderComponent(core::Node& node, const core::Params& param
 
 void RecorderComponent::declare_options(const core::Params& params) {
   output_ = params.declare("output", "", "MCAP file to write (empty: endoscan_<date>-<time>.mcap here)");
-  if (output_.empty()) output_ = default_output_name();
+  if (output_.empty()) output_ = default_recording_name();
   const auto topics = params.declare("topics", std::vector<std::string>{},
                                      "Topics to record (names as in ROS 2; remappings apply)");
   all_ = params.declare("all", false, "Record every ROS topic discovery finds (then `topics` is ignored)");
@@ -124,6 +123,7 @@ void RecorderComponent::subscribe(const std::string& topic,
                                   const std::vector<core::EndpointInfo>& publishers) {
   const std::string& type = publishers.front().ros_type;
   std::vector<core::QosProfile> offers;
+  offers.reserve(publishers.size());
   for (const auto& publisher : publishers) offers.push_back(publisher.qos);
   std::uint16_t channel_id = 0;
   if (core::Status status = add_channel(topic, type, offers, &channel_id); !status) {

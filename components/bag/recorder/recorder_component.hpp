@@ -75,4 +75,7 @@ class RecorderComponent : public core::Component {
   std::shared_ptr<core::Timer> discovery_timer_;
 };
 
+/// rosbag2's kind of default name, in the working directory: endoscan_YYYY_MM_DD-HH_MM_SS.mcap.
+std::string default_recording_name();
+
 }  // namespace endoscan::bag
