@@ -19,3 +19,11 @@ processes:
       - component: viewer
         # http://127.0.0.1:8080/ on this machine; address 0.0.0.0 serves it to the LAN.
         params: ../config/viewer/viewer.yaml
+# To record the session here as well (endoscan bag info / play / fuse --recording read it), add:
+#  - name: recorder
+#    components:
+#      - component: recorder
+#        parameters: {topics: [/pcle/image, /probe/camera_pose, /scan/request, /scan/status,
+#                              /mosaic/info, /mosaic/image, /surface/points], output: out/session.mcap}
+# or run `build/bin/endoscan record ... -o out/session.mcap` beside it (all: true records the
+# camera images too, about 62 MB/s).

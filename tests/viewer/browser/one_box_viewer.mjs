@@ -68,11 +68,20 @@ export async function startOneBox({ exe, source }) {
   return { url: `http://127.0.0.1:${port}/`, dir, domain, exe, stop };
 }
 
-/** Debian's chromium, headless, with software WebGL, through playwright-core from web/. */
-export async function launchChromium(source) {
+/**
+ * Debian's chromium, headless, with software WebGL, through playwright-core from web/. With
+ * `nice`, chromium runs at the lowest CPU priority: on one machine its software WebGL
+ * otherwise takes the cores the pipeline needs, which says nothing about the server.
+ */
+export async function launchChromium(source, { nice = false } = {}) {
   const require = createRequire(path.join(source, 'web', 'package.json'));
   const { chromium } = require('playwright-core');
-  return chromium.launch({ executablePath: '/usr/bin/chromium', headless: true,
+  let executablePath = '/usr/bin/chromium';
+  if (nice) {
+    executablePath = path.join(fs.mkdtempSync(path.join(os.tmpdir(), 'endoscan_chromium_')), 'chromium');
+    fs.writeFileSync(executablePath, '#!/bin/sh\nexec nice -n 19 /usr/bin/chromium "$@"\n', { mode: 0o755 });
+  }
+  return chromium.launch({ executablePath, headless: true,
                            args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'] });
 }
 
