@@ -6,7 +6,6 @@
 #include "bag_player.hpp"
 #include "recorder_component.hpp"
 #include "endoscan/bag/bag_info.hpp"
-#include "endoscan/core/clock.hpp"
 #include "endoscan/core/host.hpp"
 #include "endoscan/core/logging.hpp"
 
@@ -32,18 +31,6 @@ std::string yaml_string_list(const std::vector<std::string>& items) {
   std::string text = "[";
   for (const auto& item : items) text += (text.size() > 1 ? ", \"" : "\"") + item + "\"";
   return text + "]";
-}
-
-// sigtimedwait returns early when another signal interrupts it: wait out the whole duration.
-void wait_for_signal_or(double duration_s) {
-  if (duration_s <= 0.0) {
-    core::wait_for_shutdown_signal();
-    return;
-  }
-  const std::int64_t deadline_ns = core::steady_ns() + static_cast<std::int64_t>(duration_s * 1e9);
-  for (std::int64_t now = core::steady_ns(); now < deadline_ns; now = core::steady_ns()) {
-    if (core::wait_for_shutdown_signal(static_cast<double>(deadline_ns - now) / 1e9) != 0) return;
-  }
 }
 
 core::Status make_context(const std::string& name, std::unique_ptr<core::Context>* context) {
@@ -105,7 +92,7 @@ int record(RecordOptions options) {
       return 2;
     }
     host.start_all();
-    wait_for_signal_or(options.duration_s);
+    core::wait_for_shutdown_signal(options.duration_s);  // 0: until Ctrl-C
     host.stop_all();
   }
   return report_recording(options);

@@ -83,21 +83,28 @@ core::Status load_surface(const std::string& path, fusion::MosaicFusion* fusion)
   return fusion->set_surface(samples);
 }
 
-// Each saved region in turn; a region that cannot be laid is reported and skipped.
+// Lays one region, loaded as `loaded` says, and reports it; true when it gave points. A
+// region that cannot be laid is reported under `name` and skipped.
+bool lay_region(const std::string& name, core::Status loaded, const fusion::MosaicView& view,
+                fusion::MosaicFusion* fusion) {
+  fusion::FusionUpdate update;
+  if (loaded) loaded = fusion->update(view, &update);
+  if (!loaded) {
+    std::fprintf(stderr, "warning: %s: %s\n", name.c_str(), loaded.message().c_str());
+    return false;
+  }
+  std::printf("%-12s %9zu points (stride %d px), %zu imaged pixels off the surface\n", view.region_id.c_str(),
+              update.points, update.stride_px, update.off_surface);
+  return update.points > 0;
+}
+
+// Each saved region in turn.
 int fuse_regions(const std::vector<fs::path>& pngs, fusion::MosaicFusion* fusion) {
   int fused = 0;
   for (const fs::path& png : pngs) {
     fusion::MosaicView view;
-    fusion::FusionUpdate update;
-    core::Status s = load_saved_mosaic(png, &view);
-    if (s) s = fusion->update(view, &update);
-    if (!s) {
-      std::fprintf(stderr, "warning: %s: %s\n", png.filename().c_str(), s.message().c_str());
-      continue;
-    }
-    std::printf("%-12s %9zu points (stride %d px), %zu imaged pixels off the surface\n", view.region_id.c_str(),
-                update.points, update.stride_px, update.off_surface);
-    fused += update.points > 0 ? 1 : 0;
+    const core::Status loaded = load_saved_mosaic(png, &view);
+    fused += lay_region(png.filename().string(), loaded, view, fusion) ? 1 : 0;
   }
   return fused;
 }
@@ -194,16 +201,8 @@ int fuse_recorded_regions(const RecordedFusionInputs& in, fusion::MosaicFusion* 
   int fused = 0;
   for (const auto& [region_id, pair] : in.regions) {
     fusion::MosaicView view;
-    fusion::FusionUpdate update;
-    core::Status s = fusion::mosaic_view(pair.first, pair.second, &view);
-    if (s) s = fusion->update(view, &update);
-    if (!s) {
-      std::fprintf(stderr, "warning: %s: %s\n", region_id.c_str(), s.message().c_str());
-      continue;
-    }
-    std::printf("%-12s %9zu points (stride %d px), %zu imaged pixels off the surface\n", region_id.c_str(),
-                update.points, update.stride_px, update.off_surface);
-    fused += update.points > 0 ? 1 : 0;
+    const core::Status loaded = fusion::mosaic_view(pair.first, pair.second, &view);
+    fused += lay_region(region_id, loaded, view, fusion) ? 1 : 0;
   }
   return fused;
 }

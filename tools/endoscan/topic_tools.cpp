@@ -63,16 +63,10 @@ core::Status find_publisher(ToolSession& session, const std::string& topic, doub
     }
     if (!publishers.empty()) {
       if (type->empty()) *type = publishers.front().ros_type;
-      // Reliable / transient local only if every publisher offers it, as ros2 topic echo.
-      *qos = core::QosProfile::default_profile();
-      for (const auto& publisher : publishers) {
-        if (publisher.qos.reliability == core::Reliability::kBestEffort) {
-          qos->reliability = core::Reliability::kBestEffort;
-        }
-      }
-      qos->durability = std::all_of(publishers.begin(), publishers.end(), [](const auto& p) {
-        return p.qos.durability == core::Durability::kTransientLocal;
-      }) ? core::Durability::kTransientLocal : core::Durability::kVolatile;
+      std::vector<core::QosProfile> offers;
+      offers.reserve(publishers.size());
+      for (const auto& publisher : publishers) offers.push_back(publisher.qos);
+      *qos = core::request_matching_all(offers);
       return core::Status::ok();
     }
     if (!sleep_unless_signalled(kPollS)) return core::Status::error("interrupted");

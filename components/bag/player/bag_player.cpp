@@ -142,7 +142,7 @@ core::Status BagPlayer::play_once(const std::string& path, PlayReport* report) {
     }
     if (end_ns != 0 && m.log_time_ns > end_ns + window_ns) return false;
     if (m.log_time_ns < begin_ns || (end_ns != 0 && m.log_time_ns > end_ns)) return !stop_;
-    window.push(Pending{m.log_time_ns, order++, m.channel_id, std::vector<std::uint8_t>(m.data, m.data + m.size)});
+    window.push(Pending{m.log_time_ns, order++, m.channel_id, core::RawMessage{{m.data, m.data + m.size}}});
     newest_ns = std::max(newest_ns, m.log_time_ns);
     while (!stop_ && !window.empty() && window.top().log_time_ns + window_ns < newest_ns) {
       emit(window.top());
@@ -178,12 +178,16 @@ void BagPlayer::publish_clock_until(std::uint64_t log_time_ns, std::int64_t stea
     const auto elapsed_log_ns = static_cast<double>(core::steady_ns() - steady_origin_ns_) * options_.rate;
     const std::uint64_t clock_ns =
         std::min(log_time_ns, log_origin_ns_ + static_cast<std::uint64_t>(std::max(0.0, elapsed_log_ns)));
-    if (clock_ns <= clock_last_ns_) continue;
-    rosgraph_msgs::msg::Clock clock;
-    clock.clock(core::to_time_msg(static_cast<std::int64_t>(clock_ns)));
-    clock_->publish(clock);
-    clock_last_ns_ = clock_ns;
+    publish_clock(clock_ns);
   }
+}
+
+void BagPlayer::publish_clock(std::uint64_t clock_ns) {
+  if (!clock_ || clock_ns <= clock_last_ns_) return;
+  rosgraph_msgs::msg::Clock clock;
+  clock.clock(core::to_time_msg(static_cast<std::int64_t>(clock_ns)));
+  clock_->publish(clock);
+  clock_last_ns_ = clock_ns;
 }
 
 void BagPlayer::publish(const Pending& message, PlayReport* report) {
@@ -195,16 +199,9 @@ void BagPlayer::publish(const Pending& message, PlayReport* report) {
   const std::int64_t deadline_ns = steady_origin_ns_ + static_cast<std::int64_t>(offset_ns);
   publish_clock_until(message.log_time_ns, deadline_ns);
   if (!wait_until(deadline_ns)) return;
-  if (clock_ && message.log_time_ns > clock_last_ns_) {
-    rosgraph_msgs::msg::Clock clock;
-    clock.clock(core::to_time_msg(static_cast<std::int64_t>(message.log_time_ns)));
-    clock_->publish(clock);
-    clock_last_ns_ = message.log_time_ns;
-  }
+  publish_clock(message.log_time_ns);
   const Channel& channel = channels_.at(message.channel_id);
-  core::RawMessage raw;
-  raw.bytes = message.data;
-  channel.publisher->publish(raw);
+  channel.publisher->publish(message.raw);
   ++report->published;
   ++report->per_topic[channel.topic];
 }

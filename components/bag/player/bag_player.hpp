@@ -69,7 +69,7 @@ class BagPlayer {
     std::uint64_t log_time_ns;
     std::uint64_t order;  ///< file order, to keep equal times stable
     std::uint16_t channel_id;
-    std::vector<std::uint8_t> data;
+    core::RawMessage raw;  ///< the recorded bytes, copied once from the reader's buffer
     bool operator>(const Pending& other) const {
       return log_time_ns != other.log_time_ns ? log_time_ns > other.log_time_ns : order > other.order;
     }
@@ -81,6 +81,8 @@ class BagPlayer {
   core::Status play_once(const std::string& path, PlayReport* report);
   bool wait_until(std::int64_t steady_deadline_ns);
   void publish_clock_until(std::uint64_t log_time_ns, std::int64_t steady_deadline_ns);
+  /// /clock at `clock_ns`, if the player publishes it and that is later than the last.
+  void publish_clock(std::uint64_t clock_ns);
   void publish(const Pending& message, PlayReport* report);
 
   core::Node& node_;

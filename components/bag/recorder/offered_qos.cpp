@@ -1,8 +1,9 @@
 #include "offered_qos.hpp"
 
+#include "endoscan/core/graph.hpp"
+
 #include <yaml-cpp/yaml.h>
 
-#include <algorithm>
 #include <sstream>
 
 namespace endoscan::bag {
@@ -83,16 +84,8 @@ core::Status parse_offered_qos(const std::string& yaml, std::vector<core::QosPro
 }
 
 core::QosProfile playback_qos(const std::vector<core::QosProfile>& offers) {
-  core::QosProfile qos = core::QosProfile::default_profile();
-  if (offers.empty()) return qos;
-  const auto all = [&](auto predicate) { return std::all_of(offers.begin(), offers.end(), predicate); };
-  if (!all([](const core::QosProfile& q) { return q.reliability == core::Reliability::kReliable; })) {
-    qos.reliability = core::Reliability::kBestEffort;
-  }
-  if (all([](const core::QosProfile& q) { return q.durability == core::Durability::kTransientLocal; })) {
-    qos.durability = core::Durability::kTransientLocal;
-    qos.depth = 1;
-  }
+  core::QosProfile qos = core::request_matching_all(offers);
+  if (qos.durability == core::Durability::kTransientLocal) qos.depth = 1;
   return qos;
 }
 

@@ -23,8 +23,8 @@ std::string offered_qos_yaml(const std::vector<core::QosProfile>& offers);
 /// the field.
 core::Status parse_offered_qos(const std::string& yaml, std::vector<core::QosProfile>* offers);
 
-/// The QoS a player offers for recorded offers: reliable and transient local only if every
-/// original publisher was, so that every original subscriber matches (as ros2 bag play).
+/// The QoS a player offers for recorded offers: core::request_matching_all() (so that every
+/// original subscriber matches, as ros2 bag play), keeping one sample when latched.
 core::QosProfile playback_qos(const std::vector<core::QosProfile>& offers);
 
 }  // namespace endoscan::bag

@@ -133,9 +133,7 @@ void RecorderComponent::subscribe(const std::string& topic,
     return;
   }
   // The request adapted to the offers, as rosbag2 does, so that every publisher matches.
-  core::QosProfile qos = playback_qos(offers);
-  qos.history = core::History::kKeepLast;
-  qos.depth = std::max<std::uint32_t>(qos.depth, 100);
+  const core::QosProfile qos = core::request_matching_all(offers, core::QosProfile::default_profile().with_depth(100));
   RecordedTopic recorded;
   recorded.channel_id = channel_id;
   recorded.subscription = std::make_shared<core::RawSubscription>(

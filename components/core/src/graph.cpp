@@ -2,6 +2,7 @@
 
 #include "endoscan/core/names.hpp"
 
+#include <algorithm>
 #include <sstream>
 
 namespace endoscan::core {
@@ -82,6 +83,18 @@ std::vector<EndpointInfo> GraphWatcher::endpoints(const std::string& ros_topic) 
     if (entry.second.ros_topic == ros_topic) result.push_back(entry.second);
   }
   return result;
+}
+
+QosProfile request_matching_all(const std::vector<QosProfile>& offers, QosProfile base) {
+  if (offers.empty()) return base;
+  const auto all = [&](auto predicate) { return std::all_of(offers.begin(), offers.end(), predicate); };
+  base.reliability = all([](const QosProfile& q) { return q.reliability == Reliability::kReliable; })
+                         ? Reliability::kReliable
+                         : Reliability::kBestEffort;
+  base.durability = all([](const QosProfile& q) { return q.durability == Durability::kTransientLocal; })
+                        ? Durability::kTransientLocal
+                        : Durability::kVolatile;
+  return base;
 }
 
 }  // namespace endoscan::core

@@ -4,6 +4,8 @@
 
 #include <unistd.h>
 
+#include <cerrno>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <ctime>
@@ -82,11 +84,20 @@ int wait_for_shutdown_signal(double timeout_s) {
     sigwait(&signals, &signal_number);
     return signal_number;
   }
-  timespec timeout{};
-  timeout.tv_sec = static_cast<time_t>(timeout_s);
-  timeout.tv_nsec = static_cast<long>((timeout_s - static_cast<double>(timeout.tv_sec)) * 1e9);
-  const int taken = sigtimedwait(&signals, nullptr, &timeout);
-  return taken > 0 ? taken : 0;
+  // sigtimedwait also returns (EINTR) when another signal's handler ran: wait out the rest,
+  // so that a caller never takes an interruption for its timeout.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  for (auto left = deadline - std::chrono::steady_clock::now(); left.count() > 0;
+       left = deadline - std::chrono::steady_clock::now()) {
+    const auto left_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
+    timespec timeout{};
+    timeout.tv_sec = static_cast<time_t>(left_ns / 1'000'000'000);
+    timeout.tv_nsec = static_cast<long>(left_ns % 1'000'000'000);
+    const int taken = sigtimedwait(&signals, nullptr, &timeout);
+    if (taken > 0) return taken;
+    if (errno != EINTR) return 0;
+  }
+  return 0;
 }
 
 namespace {

@@ -29,6 +29,12 @@ void ByteWriter::string_map(const std::map<std::string, std::string>& map) {
   for (int i = 0; i < 4; ++i) (*out_)[length_at + i] = static_cast<std::uint8_t>(length >> (8 * i));
 }
 
+void ByteWriter::record(std::uint8_t opcode, const std::vector<std::uint8_t>& content) {
+  u8(opcode);
+  u64(content.size());
+  bytes(content.data(), content.size());
+}
+
 void ByteWriter::patch_u64(std::size_t offset, std::uint64_t value) {
   for (int i = 0; i < 8; ++i) (*out_)[offset + i] = static_cast<std::uint8_t>(value >> (8 * i));
 }

@@ -23,6 +23,8 @@ class ByteWriter {
   void string(std::string_view text);
   void bytes(const std::uint8_t* data, std::size_t size) { out_->insert(out_->end(), data, data + size); }
   void string_map(const std::map<std::string, std::string>& map);
+  /// A whole record: opcode, u64 length, content.
+  void record(std::uint8_t opcode, const std::vector<std::uint8_t>& content);
   /// Overwrites 8 bytes at `offset` (a record length known only after its content).
   void patch_u64(std::size_t offset, std::uint64_t value);
   std::size_t size() const { return out_->size(); }

@@ -133,10 +133,7 @@ core::Status McapWriter::write_bytes(const std::vector<std::uint8_t>& bytes) {
 core::Status McapWriter::write_record(Opcode opcode, const std::vector<std::uint8_t>& content) {
   std::vector<std::uint8_t> record;
   record.reserve(content.size() + kRecordPrefixBytes);
-  ByteWriter out(&record);
-  out.u8(static_cast<std::uint8_t>(opcode));
-  out.u64(content.size());
-  out.bytes(content.data(), content.size());
+  ByteWriter(&record).record(static_cast<std::uint8_t>(opcode), content);
   return write_bytes(record);
 }
 
@@ -296,9 +293,7 @@ core::Status McapWriter::write_summary() {
     if (summary.size() > begin) groups.push_back({opcode, summary_start + begin, summary.size() - begin});
   };
   auto record = [&](Opcode opcode, const std::vector<std::uint8_t>& content) {
-    out.u8(static_cast<std::uint8_t>(opcode));
-    out.u64(content.size());
-    out.bytes(content.data(), content.size());
+    out.record(static_cast<std::uint8_t>(opcode), content);
   };
   group(Opcode::kSchema, [&] { for (const auto& s : schemas_) record(Opcode::kSchema, schema_content(s)); });
   group(Opcode::kChannel, [&] { for (const auto& c : channels_) record(Opcode::kChannel, channel_content(c)); });

@@ -42,4 +42,10 @@ class GraphWatcher : public eprosima::fastdds::dds::DomainParticipantListener {
   std::map<std::string, EndpointInfo> endpoints_;  ///< by GUID
 };
 
+/// The request that every one of `offers` matches, as `ros2 topic echo` and rosbag2 choose it:
+/// reliable only if all offer reliable, transient local only if all do; `base`'s history and
+/// depth are kept. With no offers, `base` as it is.
+QosProfile request_matching_all(const std::vector<QosProfile>& offers,
+                                QosProfile base = QosProfile::default_profile());
+
 }  // namespace endoscan::core
